@@ -1,0 +1,33 @@
+"""The ``pico`` command line. Commands are thin: parse, call one library function, render.
+
+Heavy imports (cv2, rerun, mcap) happen inside the commands so ``pico --help`` stays instant.
+"""
+
+from __future__ import annotations
+
+import typer
+
+from pico_replay import __version__
+
+app = typer.Typer(
+    name="pico",
+    help="Record, replay, diff and regression-test runs of the PICO robot stack.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"pico-replay {__version__}")
+        raise typer.Exit
+
+
+@app.callback()
+def main(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """Record, replay, diff and regression-test runs of the PICO robot stack."""

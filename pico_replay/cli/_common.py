@@ -1,0 +1,44 @@
+"""What every command shares: the stderr console, one-line errors and exit codes."""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from pathlib import Path
+from typing import ParamSpec, TypeVar
+
+import typer
+from rich.console import Console
+
+from pico_stack.errors import PicoError
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+#: Diagnostics and progress go to stderr; results go to stdout.
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def fail(message: str, code: int = 2) -> typer.Exit:
+    """Print ``message`` as one line on stderr and return the ``typer.Exit`` to raise."""
+    err_console.print(f"[red]error:[/] {message}", markup=True, highlight=False)
+    return typer.Exit(code=code)
+
+
+def handle_errors(func: Callable[P, R]) -> Callable[P, R]:
+    """Turn a :class:`PicoError` raised by a command into one stderr line and its exit code."""
+
+    @functools.wraps(func)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return func(*args, **kwargs)
+        except PicoError as exc:
+            raise fail(str(exc), exc.exit_code) from None
+
+    return wrapper
+
+
+def check_output(path: Path, force: bool) -> None:
+    """Refuse to overwrite ``path`` unless ``force``."""
+    if path.exists() and not force:
+        raise fail(f"{path}: exists already (use --force to overwrite)", 2)

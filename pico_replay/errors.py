@@ -1,0 +1,21 @@
+"""Errors of the tool side; all derive from :class:`pico_stack.errors.PicoError`."""
+
+from __future__ import annotations
+
+from pico_stack.errors import PicoError
+
+__all__ = ["LogError", "OutputExistsError", "PicoError", "SimError"]
+
+
+class SimError(PicoError):
+    """A scenario cannot be simulated as given (e.g. the start pose is inside a wall)."""
+
+
+class LogError(PicoError):
+    """A log is unreadable, truncated, or misses a required topic or attachment."""
+
+    exit_code = 3
+
+
+class OutputExistsError(PicoError):
+    """An output file exists and ``--force`` was not given."""
