@@ -31,3 +31,8 @@ def main(
     ),
 ) -> None:
     """Record, replay, diff and regression-test runs of the PICO robot stack."""
+
+
+from pico_replay.cli import maps as _maps  # noqa: E402 - registered after the app exists
+
+app.add_typer(_maps.app, name="map")

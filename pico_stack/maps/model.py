@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,7 +57,8 @@ class Cabinet:
 
     @property
     def front(self) -> FloatArray:
-        return self.segments[0]
+        """The front ``(2, 2)``: corner 0 to corner 1."""
+        return np.asarray(self.segments[0], dtype=np.float64)
 
     @property
     def front_normal(self) -> FloatArray:
@@ -84,8 +85,9 @@ class Cabinet:
 @dataclass(frozen=True, slots=True, eq=False)
 class Door:
     """A sliding door: a box of ``length_m`` × ``thickness_m`` centred at ``center`` with its long
-    side along ``heading_rad``. When opened it slides along its length by ``length_m`` in direction
-    ``slide_sign`` (±1) at the simulator's door speed. ``initially_open`` sets its state at t = 0."""
+    side along ``heading_rad``. When opened it slides along its length by ``length_m`` in
+    direction ``slide_sign`` (±1) at the simulator's door speed. ``initially_open`` sets its
+    state at t = 0."""
 
     index: int
     center: FloatArray
@@ -104,8 +106,9 @@ class Door:
         v = np.array([-u[1], u[0]])
         c = self.center + self.slide_sign * offset_m * u
         hl, ht = self.length_m / 2, self.thickness_m / 2
-        return np.array([c - hl * u - ht * v, c + hl * u - ht * v, c + hl * u + ht * v,
-                         c - hl * u + ht * v])
+        return np.array(
+            [c - hl * u - ht * v, c + hl * u - ht * v, c + hl * u + ht * v, c - hl * u + ht * v]
+        )
 
     def segments(self, offset_m: float = 0.0) -> FloatArray:
         return _segments_of_polygon(self.polygon(offset_m))
@@ -190,7 +193,8 @@ class WaypointGraph:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class StaticObject:
-    """An unknown static box (not in the map the stack is given): centre, heading, length × width."""
+    """An unknown static box (not in the map the stack is given): centre, heading,
+    length × width."""
 
     center: FloatArray
     heading_rad: float
@@ -203,9 +207,10 @@ class StaticObject:
 
 @dataclass(frozen=True, slots=True)
 class MovingObject:
-    """A moving box as in the 2020 simulator config (emc-2020 §6.3): ``length_m`` along its own x,
-    ``width_m``; starts when the robot comes within ``trigger_radius_m``, moves from ``init_pose`` to
-    ``final_pose`` at ``velocity_mps``, pauses near the robot and ping-pongs when ``repeat``."""
+    """A moving box as in the 2020 simulator config (emc-2020 §6.3): ``length_m`` along its own
+    x, ``width_m``; starts when the robot comes within ``trigger_radius_m``, moves from
+    ``init_pose`` to ``final_pose`` at ``velocity_mps``, pauses near the robot and ping-pongs
+    when ``repeat``."""
 
     length_m: float
     width_m: float
@@ -216,13 +221,13 @@ class MovingObject:
     final_pose: Pose2
 
 
-class MissionKind(str, Enum):
+class MissionKind(StrEnum):
     escape = "escape"
     hospital = "hospital"
     drive = "drive"
 
 
-class OdometryMode(str, Enum):
+class OdometryMode(StrEnum):
     """``exact``: odometry is the true pose relative to the start (2020 default config);
     ``uncertain``: it integrates the commanded twist while the world moves with the
     three-wheel-mismatch twist (2020 ``uncertain_odom: true``)."""
@@ -231,7 +236,7 @@ class OdometryMode(str, Enum):
     uncertain = "uncertain"
 
 
-class NoReturnMode(str, Enum):
+class NoReturnMode(StrEnum):
     """What a beam that hits nothing reports: ``emc2020`` 0 ± noise (so it can be negative);
     ``modern`` +inf (2023 onwards)."""
 
