@@ -72,9 +72,15 @@ def diff_runs(
     candidate: Sequence[TickRecord],
     tolerances: Tolerances | None = None,
     closed_loop: tuple[Outcome, Outcome] | None = None,
+    *,
+    judge: Sequence[str] | None = None,
 ) -> DiffResult:
     """Diff two runs tick by tick (and, given ``(baseline, candidate)`` outcomes, how they
-    ended) under ``tolerances`` (default: exactly equal)."""
+    ended) under ``tolerances`` (default: exactly equal).
+
+    ``judge`` names the channels whose findings make a regression (default: all). A closed-loop
+    comparison judges ``("closed_loop",)`` only: two re-simulated runs drift apart tick by tick by
+    design, so their trace differences are reported but the outcomes decide."""
     tol = tolerances or Tolerances()
     alignment = align(baseline, candidate)
     pose = diff_poses(alignment, tol)
@@ -92,7 +98,8 @@ def diff_runs(
         "commands": commands.regression,
         "closed_loop": loop is not None and loop.regression,
     }
-    regressions = tuple(name for name, failed in flags.items() if failed)
+    judged = set(flags) if judge is None else set(judge)
+    regressions = tuple(name for name, failed in flags.items() if failed and name in judged)
     if errors:
         verdict = Verdict.ERROR
     elif regressions:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 from typing import Protocol
 
 from pico_stack.frames import Command, Tick, Trace
@@ -18,7 +18,7 @@ class Stack(Protocol):
     def step(self, tick: Tick) -> tuple[Command, Trace]: ...
 
 
-class EventKind(str, Enum):
+class EventKind(StrEnum):
     collision = "collision"  # a footprint corner touched a wall, cabinet or object
     door_request = "door_request"  # the robot asked for a door to open
     door_opening = "door_opening"  # a door within reach started to slide
