@@ -1,0 +1,300 @@
+"""``pico replay`` and ``pico view``: replay a log through any stack version, diff, view it."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from pico_replay.cli._common import check_output, err_console, fail, handle_errors
+
+if TYPE_CHECKING:
+    from pico_replay.run.records import Outcome, TickRecord
+
+__all__ = ["replay", "view"]
+
+
+def _pairs(items: list[str] | None, option: str) -> tuple[tuple[str, str], ...]:
+    out: list[tuple[str, str]] = []
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise fail(f"{option} {item!r}: expected KEY=VALUE", 2)
+        out.append((key.strip(), value.strip()))
+    return tuple(out)
+
+
+@handle_errors
+def replay(
+    log: Annotated[Path, typer.Argument(help="The log to replay (.mcap).", show_default=False)],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Write the candidate's log (inputs carried over) here."),
+    ] = None,
+    stack: Annotated[
+        str | None, typer.Option("--stack", help="Candidate stack: registered name or module:attr.")
+    ] = None,
+    component: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--component", help="Replace a component: KIND=NAME or KIND=module:attr (repeatable)."
+        ),
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set", help="Override a parameter: perception.min_line_length=20 (repeatable)."
+        ),
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="Root seed of the candidate stack.")] = None,
+    rev: Annotated[
+        str | None,
+        typer.Option(
+            "--rev",
+            help="A git revision. With --diff alone its stack is the baseline and the working tree "
+            "the candidate (what did my uncommitted change do); with --baseline-rev, or without "
+            "--diff, it is the candidate.",
+        ),
+    ] = None,
+    baseline_rev: Annotated[
+        str | None,
+        typer.Option("--baseline-rev", help="Diff against the stack of this git revision."),
+    ] = None,
+    repo: Annotated[
+        Path | None,
+        typer.Option(help="Repository for --rev/--baseline-rev (default: the one of pico_stack)."),
+    ] = None,
+    from_: Annotated[
+        str | None, typer.Option("--from", help="Start: seconds (12.5) or a tick index (250t).")
+    ] = None,
+    to: Annotated[str | None, typer.Option("--to", help="End (exclusive), as --from.")] = None,
+    warmup: Annotated[
+        str,
+        typer.Option(
+            help="How the stack state is built before --from: full (every earlier tick), "
+            "none (cold start) or seconds."
+        ),
+    ] = "full",
+    check: Annotated[
+        bool,
+        typer.Option(
+            "--check", help="Self-check: the log's own stack must reproduce its traces exactly."
+        ),
+    ] = False,
+    diff: Annotated[
+        bool,
+        typer.Option(
+            "--diff", help="Compare with the recorded traces (or --rev/--baseline-rev's replay)."
+        ),
+    ] = False,
+    closed_loop: Annotated[
+        bool,
+        typer.Option(
+            "--closed-loop",
+            help="Re-simulate the log's scenario with the candidate (simulated logs only) and "
+            "compare outcomes.",
+        ),
+    ] = False,
+    tolerances: Annotated[
+        Path | None,
+        typer.Option(help="Tolerance TOML (default: LOG.toml or tolerances.toml beside the log)."),
+    ] = None,
+    tolerance: Annotated[
+        list[str] | None,
+        typer.Option("--tolerance", help="Override one tolerance: pose_m=0.01 (repeatable)."),
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the diff as JSON on stdout.")
+    ] = False,
+    junit: Annotated[Path | None, typer.Option(help="Write a JUnit XML report here.")] = None,
+    rrd: Annotated[
+        Path | None, typer.Option(help="Write a rerun recording of both runs and the diff here.")
+    ] = None,
+    force: Annotated[bool, typer.Option(help="Overwrite existing outputs.")] = False,
+    revision_label: Annotated[str | None, typer.Option(hidden=True)] = None,
+) -> None:
+    """Replay LOG's recorded laser/odometry ticks, in lockstep and deterministically, through a
+    stack version, and optionally diff it.
+
+    Exit codes: 0 no regression, 1 regression, 2 usage error, 3 unreadable or incomplete input.
+    """
+    from pico_replay.diff import resolve_tolerances
+    from pico_replay.diff.verdict import diff_runs
+    from pico_replay.replay import (
+        Side,
+        TimePoint,
+        Window,
+        recorded_side,
+        run_side,
+        self_check,
+    )
+    from pico_replay.report import dumps, junit_xml, print_summary
+
+    del revision_label  # only labels the subprocess of a revision in its command line
+    if not log.is_file():
+        raise fail(f"{log}: no such file", 3)
+    for path in (out, junit, rrd):
+        if path is not None:
+            check_output(path, force)
+    if check and (diff or closed_loop or rev or baseline_rev or stack or component or set_):
+        raise fail("--check replays the log's own stack: it takes no --diff or overrides", 2)
+    window = Window(
+        TimePoint.parse(from_, "--from") if from_ else None,
+        TimePoint.parse(to, "--to") if to else None,
+        warmup,
+    )
+    overrides = {
+        "stack": stack,
+        "components": _pairs(component, "--component"),
+        "params": _pairs(set_, "--set"),
+        "seed": seed,
+        "repo": repo,
+    }
+    rev_is_baseline = rev is not None and diff and baseline_rev is None
+    candidate = Side(rev=None if rev_is_baseline else rev, **overrides)  # type: ignore[arg-type]
+    baseline_from = baseline_rev or (rev if rev_is_baseline else None)
+    comparing = diff or check
+    tol = resolve_tolerances(log, tolerances, tuple(tolerance or ())) if diff else None
+
+    started = time.perf_counter()
+    cand = run_side(log, candidate, closed_loop=closed_loop, window=window, out=out, force=force)
+    wall = time.perf_counter() - started
+    span_s = _span_s(cand.records)
+    err_console.print(
+        f"replayed {len(cand.records)} ticks ({span_s:.1f} s of log) with {cand.label} in "
+        f"{wall:.2f} s ({span_s / wall if wall > 0 else 0:.0f}x real time)"
+        + (f"; wrote {out}" if out is not None else "")
+    )
+    if cand.outcome is not None:
+        err_console.print(f"candidate outcome: {_outcome_text(cand.outcome)}")
+
+    if not comparing:
+        _maybe_rrd(rrd, log, {"run": cand.records}, None)
+        return
+
+    if baseline_from is not None:
+        base = run_side(
+            log, Side(rev=baseline_from, repo=repo), closed_loop=closed_loop, window=window
+        )
+    else:
+        base = recorded_side(log, window)
+
+    if check:
+        result = self_check(base.records, cand.records)
+        if result.passed:
+            typer.echo(f"self-check passed: {result.ticks} ticks reproduced exactly")
+            return
+        if result.ticks == 0:
+            raise fail(f"{log}: no ticks to check", 3)
+        if result.tick is not None:
+            typer.echo(
+                f"self-check FAILED at tick {result.tick}: {result.where} differs "
+                f"(recorded {result.recorded}, replayed {result.replayed})"
+            )
+        for line in result.missing:
+            typer.echo(f"self-check FAILED: {line}")
+        raise typer.Exit(1)
+
+    outcomes = None
+    if closed_loop:
+        if base.outcome is None or cand.outcome is None:
+            raise fail(f"{log}: no outcome to compare (was the run interrupted?)", 3)
+        outcomes = (base.outcome, cand.outcome)
+    verdict = diff_runs(
+        base.records,
+        cand.records,
+        tol,
+        closed_loop=outcomes,
+        judge=("closed_loop",) if closed_loop else None,
+    )
+    if as_json:
+        typer.echo(dumps(verdict))
+    else:
+        from rich.console import Console
+
+        err_console.print(f"baseline: {base.label}; candidate: {cand.label}")
+        print_summary(verdict, Console(highlight=False, soft_wrap=True), name=log.name)
+    if junit is not None:
+        _atomic_write(junit, junit_xml([(log.stem, verdict)]))
+    first = verdict.first_divergence
+    _maybe_rrd(
+        rrd,
+        log,
+        {"baseline": base.records, "candidate": cand.records},
+        {"tick": first.tick, "t_s": first.t_s, "channel": first.channel} if first else None,
+    )
+    raise typer.Exit(verdict.exit_code)
+
+
+def _span_s(records: Sequence[TickRecord]) -> float:
+    if len(records) < 2:
+        return 0.0
+    return (records[-1].tick.t_ns - records[0].tick.t_ns) / 1e9
+
+
+def _outcome_text(outcome: Outcome) -> str:
+    from pico_replay.report import outcome_json
+
+    data = outcome_json(outcome)
+    return ", ".join(f"{k} {v}" for k, v in data.items() if v is not None)
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+
+
+def _maybe_rrd(
+    rrd: Path | None, log: Path, runs: dict[str, list[TickRecord]], diff: object
+) -> None:
+    if rrd is None:
+        return
+    from pico_replay.log.reader import LogReader
+    from pico_replay.replay import known_world
+    from pico_replay.rerun_view import write_rrd
+
+    with LogReader(log) as reader:
+        world = known_world(reader)
+        origin = reader.summary().start_ns or 0
+    write_rrd(
+        rrd,
+        vector_map=world.vector_map,
+        waypoints=world.waypoints,
+        runs=runs,
+        diff=diff,
+        recording_id=f"pico-{log.stem}",
+        time_origin_ns=origin,
+    )
+    err_console.print(f"wrote {rrd}")
+
+
+@handle_errors
+def view(
+    log: Annotated[Path, typer.Argument(help="The log to view (.mcap).", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The rerun recording to write (.rrd).")],
+    force: Annotated[bool, typer.Option(help="Overwrite an existing output.")] = False,
+) -> None:
+    """Write LOG as a rerun recording (map, laser in the estimated pose, trajectories, FSM lanes,
+    commands, link costs) to browse a run frame by frame: open it with `rerun OUT`."""
+    from pico_replay.log.reader import LogReader
+    from pico_replay.replay import known_world
+    from pico_replay.rerun_view import write_rrd
+
+    if not log.is_file():
+        raise fail(f"{log}: no such file", 3)
+    check_output(out, force)
+    with LogReader(log) as reader:
+        world = known_world(reader)
+        write_rrd(
+            out,
+            vector_map=world.vector_map,
+            waypoints=world.waypoints,
+            runs={"run": reader.ticks()},
+            recording_id=f"pico-{log.stem}",
+            time_origin_ns=reader.summary().start_ns or 0,
+        )
+    typer.echo(str(out))
