@@ -62,6 +62,7 @@ __all__ = [
     "first_difference",
     "known_world",
     "replay_ticks",
+    "resolve_revision",
     "resolve_spec",
     "run_side",
 ]
@@ -380,6 +381,29 @@ def repository_of_stack() -> Path:
     return Path(top)
 
 
+def _git(root: Path, *args: str) -> str:
+    try:
+        return subprocess.run(
+            ["git", "-C", str(root), *args], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except FileNotFoundError as err:
+        raise ReplayError("--rev needs git on PATH") from err
+    except subprocess.CalledProcessError as err:
+        last = (err.stderr or err.stdout or "").strip().splitlines()
+        raise ReplayError(
+            f"{root}: git {' '.join(args[:2])}: {last[-1] if last else 'failed'}"
+        ) from err
+
+
+def resolve_revision(rev: str, repo: Path | None = None) -> str:
+    """The commit id ``rev`` names in ``repo`` (default: the repository of ``pico_stack``)."""
+    root = repo or repository_of_stack()
+    try:
+        return _git(root, "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}")
+    except ReplayError:
+        raise ReplayError(f"{root}: no such revision {rev!r}") from None
+
+
 @contextlib.contextmanager
 def checkout(rev: str, repo: Path | None = None) -> Iterator[tuple[Path, str]]:
     """Check ``rev`` out into a temporary worktree; yield ``(PYTHONPATH entry, commit)``.
@@ -388,23 +412,11 @@ def checkout(rev: str, repo: Path | None = None) -> Iterator[tuple[Path, str]]:
     subprocess imports the revision's robot software and this tool's own ``pico_replay``.
     """
     root = repo or repository_of_stack()
+    commit = resolve_revision(rev, root)
 
     def git(*args: str) -> str:
-        try:
-            return subprocess.run(
-                ["git", "-C", str(root), *args], capture_output=True, text=True, check=True
-            ).stdout.strip()
-        except FileNotFoundError as err:
-            raise ReplayError("--rev needs git on PATH") from err
-        except subprocess.CalledProcessError as err:
-            last = (err.stderr or err.stdout or "").strip().splitlines()
-            raise ReplayError(
-                f"{root}: git {' '.join(args[:2])}: {last[-1] if last else 'failed'}"
-            ) from err
+        return _git(root, *args)
 
-    commit = git("rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}") if rev else ""
-    if not commit:
-        raise ReplayError(f"{root}: no such revision {rev!r}")
     tmp = Path(tempfile.mkdtemp(prefix="pico-rev-"))
     tree = tmp / "tree"
     try:
@@ -436,7 +448,9 @@ def run_from_revision(
     assert side.rev is not None
     with checkout(side.rev, side.repo) as (shim, commit), tempfile.TemporaryDirectory() as tmp:
         target = out if out is not None else Path(tmp) / "side.mcap"
-        args = [sys.executable, "-m", "pico_replay", "replay", str(log), "-o", str(target)]
+        # -P: no current directory on sys.path, so the revision's pico_stack comes first.
+        args = [sys.executable, "-P", "-m", "pico_replay", "replay", str(log.resolve())]
+        args += ["-o", str(target.resolve())]
         args += side.to_args() + (window or Window()).to_args()
         args += ["--closed-loop"] if closed_loop else []
         args += ["--force"] if force or out is None else []

@@ -128,6 +128,7 @@ def replay(
         TimePoint,
         Window,
         recorded_side,
+        resolve_revision,
         run_side,
         self_check,
     )
@@ -159,6 +160,9 @@ def replay(
     comparing = diff or check
     tol = resolve_tolerances(log, tolerances, tuple(tolerance or ())) if diff else None
 
+    for named in (rev, baseline_rev):
+        if named is not None:
+            resolve_revision(named, repo)  # a bad revision fails before any work is done
     started = time.perf_counter()
     cand = run_side(log, candidate, closed_loop=closed_loop, window=window, out=out, force=force)
     wall = time.perf_counter() - started
@@ -210,12 +214,12 @@ def replay(
         closed_loop=outcomes,
         judge=("closed_loop",) if closed_loop else None,
     )
+    err_console.print(f"baseline: {base.label}; candidate: {cand.label}")
     if as_json:
         typer.echo(dumps(verdict))
     else:
         from rich.console import Console
 
-        err_console.print(f"baseline: {base.label}; candidate: {cand.label}")
         print_summary(verdict, Console(highlight=False, soft_wrap=True), name=log.name)
     if junit is not None:
         _atomic_write(junit, junit_xml([(log.stem, verdict)]))
