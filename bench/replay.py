@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -121,4 +120,4 @@ def _paced(records: list[TickRecord], origin_ns: int, started: float) -> Iterato
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()
