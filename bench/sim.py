@@ -43,7 +43,7 @@ def _find_map() -> VectorMap | None:
     if not candidates:
         return None
     try:
-        from pico_stack.maps.vector_json import read_vector_map  # noqa: PLC0415
+        from pico_stack.maps.vector_json import read_vector_map
     except ImportError:
         return None
     return read_vector_map(candidates[0])

@@ -1,8 +1,9 @@
-"""The IO records of the robot boundary: what crosses between the robot (or simulator) and the stack.
+"""The IO records of the robot boundary: what crosses between the robot (or simulator) and the
+stack.
 
-They mirror the 2020 ``emc::IO`` API (emc_system at 82144ae, ``include/emc/io.h``): ``readLaserData``
-and ``readOdometryData`` return the newest message since the previous call or nothing, and
-``sendBaseReference(vx, vy, va)``, ``speak(text)`` and ``sendOpendoorRequest()`` are the outputs of
+They mirror the 2020 ``emc::IO`` API (emc_system at 82144ae, ``include/emc/io.h``):
+``readLaserData`` and ``readOdometryData`` return the newest message since the previous call or
+nothing, and ``sendBaseReference(vx, vy, va)``, ``speak(text)`` and ``sendOpendoorRequest()`` are the outputs of
 one control-loop iteration. Times are integer nanoseconds; every array is read-only.
 """
 
@@ -30,7 +31,7 @@ FloatArray = NDArray[np.float64]
 
 
 def readonly(array: NDArray[np.generic] | list[float], dtype: type | None = None) -> NDArray:  # type: ignore[type-arg]
-    """Return a C-contiguous copy of ``array`` (as ``dtype`` if given) with the write flag cleared."""
+    """A C-contiguous copy of ``array`` (as ``dtype`` if given) with the write flag cleared."""
     out = np.array(array, dtype=dtype, copy=True, order="C")
     out.flags.writeable = False
     return out

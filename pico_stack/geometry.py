@@ -138,7 +138,7 @@ def segments_intersect(
 def segments_intersect_any(
     p: ArrayLike, q: ArrayLike, walls: ArrayLike, *, eps: float = 1e-12
 ) -> BoolArray:
-    """For each segment ``p[i]→q[i]`` ``(N, 2)``, whether it meets any wall of ``walls (M, 2, 2)``."""
+    """For each segment ``p[i]→q[i]`` ``(N, 2)``: does it meet any of ``walls (M, 2, 2)``?"""
     p_ = np.asarray(p, dtype=np.float64).reshape(-1, 1, 2)
     q_ = np.asarray(q, dtype=np.float64).reshape(-1, 1, 2)
     w = np.asarray(walls, dtype=np.float64).reshape(1, -1, 2, 2)

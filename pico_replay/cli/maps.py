@@ -77,7 +77,7 @@ def check(
 
 def _write_png(path: Path, image: NDArray[np.uint8]) -> None:
     """Encode ``image`` as PNG and write it atomically (temporary file, then rename)."""
-    import cv2  # noqa: PLC0415 - heavy, needed only here
+    import cv2
 
     ok, buf = cv2.imencode(".png", image)
     if not ok:
@@ -109,7 +109,7 @@ def preview(
     force: Annotated[bool, typer.Option(help="Overwrite existing previews.")] = False,
 ) -> None:
     """Draw each map or scenario to OUT/<file stem>.png and print the paths written."""
-    from pico_stack.viz import render_map, render_scenario  # noqa: PLC0415
+    from pico_stack.viz import render_map, render_scenario
 
     if px_per_m <= 0 or max_side < 16:
         raise fail("--px-per-m must be > 0 and --max-side at least 16")

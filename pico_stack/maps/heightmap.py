@@ -59,7 +59,7 @@ def read_heightmap(path: PathLike) -> VectorMap:
 
 def parse_heightmap(data: bytes, source: str = "<heightmap>") -> VectorMap:
     """Decode heightmap image bytes; ``source`` names them in errors."""
-    import cv2  # noqa: PLC0415 - heavy, needed only here
+    import cv2
 
     image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_GRAYSCALE)
     if image is None:
@@ -88,7 +88,7 @@ def heightmap_from_image(
     approx_tolerance_px: float = APPROX_TOLERANCE_PX,
 ) -> VectorMap:
     """Vector map of a grey ``image (rows, cols)`` uint8 heightmap (see the module docstring)."""
-    import cv2  # noqa: PLC0415
+    import cv2
 
     if image.ndim != 2 or image.dtype != np.uint8 or min(image.shape) == 0:
         raise MapError(f"{source}: expected a non-empty 8-bit grey image, got {image.shape}")

@@ -106,7 +106,7 @@ def render_map(
 ) -> Image:
     """A BGR image ``(H, W, 3)`` uint8 of ``vector_map`` with the optional waypoint graph and the
     scenario's start, finish line, objects and door states drawn on top."""
-    import cv2  # noqa: PLC0415 - heavy, needed only here
+    import cv2
 
     view = MapView.fit(vector_map.bounds(), px_per_m, margin_m, max_side_px)
     width, height = view.size

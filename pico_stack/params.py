@@ -1,0 +1,387 @@
+"""The parameter tree of the stack: nested frozen dataclasses with typed, validated overrides.
+
+Names and defaults follow the escape-room software of group 6, Mobile Robot Control 2020 wiki
+(``DGAP``, ``DEDGE``, ``MIN_LINE_LENGTH`` — 20 points, the value that escaped after 50 failed —
+``MIN_GAP_SIZE``, ``GAP_MARGIN``, the turn-in-place angle of ``GoToPoint`` and the two distances of
+``FollowWall``). The speed caps are those of the 2020 simulator (tue-robotics/emc_simulator@d25f16a,
+``src/main.cpp``: 0.5 m/s per translational axis, 1.2 rad/s).
+
+The tree is generic: every node is a frozen dataclass whose fields are scalars (``bool``,
+``int``, ``float``, ``str``), tuples of scalars, ``Literal`` choices or further nodes. A stack that
+needs more parameters (the hospital stack: localization, planning, potential field) adds a subtree
+as a field of :class:`Params`; overriding, validation and (de)serialization need no change. A
+field may carry bounds in its metadata (``ge``, ``gt``, ``le``) that :func:`apply_overrides` and
+:func:`params_from_dict` enforce.
+
+Overrides are dotted keys with string values, as typed on a command line
+(``perception.min_line_length=20``). An unknown key or a value that does not parse raises
+:class:`~pico_stack.errors.ParamError` with one line naming the key and the expected type.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Any, Literal, TypeVar
+
+from pico_stack.errors import ParamError
+
+__all__ = [
+    "ControlParams",
+    "FollowWallParams",
+    "MonitorParams",
+    "Params",
+    "PerceptionParams",
+    "apply_overrides",
+    "get_param",
+    "param_keys",
+    "params_from_dict",
+    "params_to_dict",
+    "parse_override",
+]
+
+T = TypeVar("T")
+
+JsonScalar = bool | int | float | str
+JsonValue = JsonScalar | list["JsonValue"] | dict[str, "JsonValue"]
+
+
+def _bounded(
+    default: T, *, ge: float | None = None, gt: float | None = None, le: float | None = None
+) -> T:
+    """A dataclass field with a default and numeric bounds checked on override."""
+    meta = {k: v for k, v in (("ge", ge), ("gt", gt), ("le", le)) if v is not None}
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True, slots=True)
+class PerceptionParams:
+    """Line, edge and gap detection on one laser scan (group 6, 2020).
+
+    ``dgap`` m: consecutive points farther apart than this start a new line. ``dedge`` m: a line
+    whose inner points lie farther than this from its chord is split at the farthest one.
+    ``min_line_length``: minimum number of points of a line; shorter ones are dropped.
+    ``min_gap_size`` m: minimum width of an opening between subsequent lines. ``gap_margin`` m:
+    how far the gap set-point is pulled in from the gap edges and towards the robot.
+    ``min_gap_depth`` m: a gap must look out — some beam through it returns nothing or ends at
+    least this far beyond it (an exit corridor is deep, a pocket behind a pillar is not).
+    ``min_range`` m: returns closer than this (or than the scan's ``range_min``) are dropped, so
+    the 2020 no-return value 0 ± 0.01 m never becomes a point.
+    """
+
+    dgap: float = _bounded(0.2, gt=0.0)
+    dedge: float = _bounded(0.06, gt=0.0)
+    min_line_length: int = _bounded(20, ge=2)
+    min_gap_size: float = _bounded(0.45, gt=0.0)
+    gap_margin: float = _bounded(0.2, ge=0.0)
+    min_gap_depth: float = _bounded(1.0, ge=0.0)
+    min_range: float = _bounded(0.03, ge=0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorParams:
+    """Distances (m) and counts of the escape monitor's guards.
+
+    ``close_to_wall``: FindWall ends once the nearest wall is this close. ``corner_distance``:
+    a concave corner ahead within this distance starts CrossToWall; ``corner_cone`` rad: how far
+    off the heading it may lie. ``at_gap``: GoToGap ends within this distance of the set-point.
+    ``gap_track``: in GoToGap, a gap whose set-point is within this distance of where the
+    tracked set-point is expected (by odometry) is the same opening.
+    ``gap_lost_ticks``: ticks without a gap before GoToGap falls back to FollowWall.
+    ``finish_clear``: past the finish when no return ahead (x > 0) is closer than this.
+    """
+
+    close_to_wall: float = _bounded(0.7, gt=0.0)
+    corner_distance: float = _bounded(0.9, gt=0.0)
+    corner_cone: float = _bounded(0.8, gt=0.0, le=math.pi)
+    at_gap: float = _bounded(0.2, gt=0.0)
+    gap_track: float = _bounded(0.6, gt=0.0)
+    gap_lost_ticks: int = _bounded(10, ge=1)
+    finish_clear: float = _bounded(1.5, gt=0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class FollowWallParams:
+    """``FollowWall`` (group 6, 2020): the destination point lies ``wall_distance`` m from the
+    wall and ``lookahead`` m from PICO. ``side``: which side of PICO the followed wall is kept on.
+    ``closest_by``: how "the wall closest to the robot" is measured — ``line``: perpendicular
+    distance to the wall's line; ``segment``: distance to the nearest point seen of it.
+    """
+
+    wall_distance: float = _bounded(0.45, gt=0.0)
+    lookahead: float = _bounded(0.7, gt=0.0)
+    side: Literal["left", "right"] = "right"
+    closest_by: Literal["line", "segment"] = "line"
+
+
+@dataclass(frozen=True, slots=True)
+class ControlParams:
+    """``GoToPoint`` (group 6, 2020) and the speed caps of the 2020 base.
+
+    ``turn_in_place_angle`` rad: above this angle to the target PICO only turns. ``gain_v`` 1/s
+    and ``gain_a`` 1/s: proportional gains on distance and angle. ``max_vx``/``max_vy`` m/s,
+    ``max_va`` rad/s: per-axis caps. ``safety_distance`` m: returns closer than this to the
+    footprint push PICO away and slow it down.
+    """
+
+    turn_in_place_angle: float = _bounded(0.9, gt=0.0, le=math.pi)
+    gain_v: float = _bounded(1.2, gt=0.0)
+    gain_a: float = _bounded(2.0, gt=0.0)
+    max_vx: float = _bounded(0.5, gt=0.0)
+    max_vy: float = _bounded(0.5, ge=0.0)
+    max_va: float = _bounded(1.2, gt=0.0)
+    safety_distance: float = _bounded(0.12, ge=0.0)
+    follow_wall: FollowWallParams = field(default_factory=FollowWallParams)
+
+
+@dataclass(frozen=True, slots=True)
+class Params:
+    """The root of the tree. The hospital stack adds its subtrees here as further fields."""
+
+    perception: PerceptionParams = field(default_factory=PerceptionParams)
+    monitor: MonitorParams = field(default_factory=MonitorParams)
+    control: ControlParams = field(default_factory=ControlParams)
+
+
+# --------------------------------------------------------------------------------------------
+# Reflection over the tree
+
+
+@cache
+def _hints_cached(cls: Any) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    """Resolved field annotations of a node class (cached per class)."""
+    return _hints_cached(cls)
+
+
+def _is_node(tp: Any) -> bool:
+    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def _type_name(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in typing.get_args(tp))
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"tuple of {_type_name(args[0])}"
+        return "tuple (" + ", ".join(_type_name(a) for a in args) + ")"
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in typing.get_args(tp))
+    return getattr(tp, "__name__", str(tp))
+
+
+def _parse_scalar(text: str, tp: Any) -> Any:
+    s = text.strip()
+    if tp is bool:
+        low = s.lower()
+        if low in ("true", "1", "yes", "on"):
+            return True
+        if low in ("false", "0", "no", "off"):
+            return False
+        raise ValueError(s)
+    if tp is int:
+        return int(s)
+    if tp is float:
+        value = float(s)
+        if not math.isfinite(value):
+            raise ValueError(s)
+        return value
+    if tp is str:
+        return s
+    raise TypeError(tp)
+
+
+def _parse(text: str, tp: Any) -> Any:
+    """Parse a command-line string as ``tp``; ``ValueError`` when it does not fit."""
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        for choice in typing.get_args(tp):
+            if str(choice) == text.strip():
+                return choice
+        raise ValueError(text)
+    if origin is tuple:
+        inner = text.strip().strip("()[]")
+        items = [p for p in (x.strip() for x in inner.split(",")) if p] if inner.strip() else []
+        return _coerce(items, tp, parse=True)
+    return _parse_scalar(text, tp)
+
+
+def _coerce(value: Any, tp: Any, *, parse: bool = False) -> Any:
+    """Check (or, with ``parse``, parse from strings) a JSON-like value against ``tp``."""
+    origin = typing.get_origin(tp)
+    if parse and isinstance(value, str) and origin is tuple:
+        return _parse(value, tp)
+    if origin is Literal:
+        if parse:
+            return _parse(str(value), tp)
+        if value in typing.get_args(tp) and type(value) in {type(a) for a in typing.get_args(tp)}:
+            return value
+        raise ValueError(value)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ValueError(value)
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0], parse=parse) for v in value)
+        if len(args) != len(value):
+            raise ValueError(value)
+        return tuple(_coerce(v, a, parse=parse) for v, a in zip(value, args, strict=True))
+    if parse:
+        return _parse_scalar(str(value), tp)
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+    elif tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif tp is float:
+        if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
+            return float(value)
+    elif tp is str and isinstance(value, str):
+        return value
+    raise ValueError(value)
+
+
+def _check_bounds(key: str, value: Any, f: dataclasses.Field[Any], tp: Any) -> None:
+    meta = f.metadata
+    if not meta:
+        return
+    if "ge" in meta and not value >= meta["ge"]:
+        raise ParamError(f"parameter {key}: {value!r} must be >= {meta['ge']} ({_type_name(tp)})")
+    if "gt" in meta and not value > meta["gt"]:
+        raise ParamError(f"parameter {key}: {value!r} must be > {meta['gt']} ({_type_name(tp)})")
+    if "le" in meta and not value <= meta["le"]:
+        raise ParamError(f"parameter {key}: {value!r} must be <= {meta['le']} ({_type_name(tp)})")
+
+
+def _fields(node_cls: type) -> dict[str, dataclasses.Field[Any]]:
+    return {f.name: f for f in dataclasses.fields(node_cls)}
+
+
+def param_keys(cls: type = Params, prefix: str = "") -> tuple[str, ...]:
+    """Every leaf key of the tree rooted at ``cls``, dotted, in declaration order."""
+    out: list[str] = []
+    hints = _hints(cls)
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        key = f"{prefix}{f.name}"
+        if _is_node(tp):
+            out.extend(param_keys(tp, key + "."))
+        else:
+            out.append(key)
+    return tuple(out)
+
+
+def get_param(params: object, key: str) -> Any:
+    """The value at dotted ``key``; :class:`ParamError` when there is none."""
+    node: Any = params
+    for part in key.split("."):
+        if not dataclasses.is_dataclass(node) or part not in _fields(type(node)):
+            raise ParamError(f"unknown parameter {key!r}")
+        node = getattr(node, part)
+    return node
+
+
+def parse_override(text: str) -> tuple[str, str]:
+    """Split ``"a.b=value"`` into ``("a.b", "value")``."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise ParamError(f"parameter override {text!r}: expected KEY=VALUE")
+    return key.strip(), value
+
+
+def _set(node: Any, parts: list[str], raw: Any, key: str, *, parse: bool) -> Any:
+    cls = type(node)
+    fields = _fields(cls)
+    name = parts[0]
+    if name not in fields:
+        raise ParamError(f"unknown parameter {key!r}")
+    tp = _hints(cls)[name]
+    if _is_node(tp):
+        if len(parts) == 1:
+            raise ParamError(f"parameter {key!r} is a group, not a value")
+        return dataclasses.replace(
+            node, **{name: _set(getattr(node, name), parts[1:], raw, key, parse=parse)}
+        )
+    if len(parts) > 1:
+        raise ParamError(f"unknown parameter {key!r}")
+    try:
+        value = _coerce(raw, tp, parse=parse)
+    except (ValueError, TypeError) as err:
+        raise ParamError(f"parameter {key}: {raw!r} is not a {_type_name(tp)}") from err
+    _check_bounds(key, value, fields[name], tp)
+    return dataclasses.replace(node, **{name: value})
+
+
+P = TypeVar("P")
+
+
+def apply_overrides(params: P, overrides: Mapping[str, str] | Iterable[str]) -> P:
+    """Return ``params`` with dotted-key overrides applied, parsed from strings.
+
+    ``overrides`` is a mapping ``{"perception.min_line_length": "20"}`` or an iterable of
+    ``"key=value"`` strings. Tuples are written ``1,2,3`` (brackets optional), bools as
+    ``true/false``. Applied in the given order; later keys win.
+    """
+    items: Iterable[tuple[str, str]]
+    if isinstance(overrides, Mapping):
+        items = overrides.items()
+    else:
+        items = (parse_override(o) for o in overrides)
+    out = params
+    for key, raw in items:
+        out = _set(out, key.split("."), raw, key, parse=True)
+    return out
+
+
+def params_to_dict(params: object) -> dict[str, JsonValue]:
+    """The tree as a JSON-able nested dict (tuples become lists), in declaration order."""
+    out: dict[str, JsonValue] = {}
+    for f in dataclasses.fields(params):  # type: ignore[arg-type]
+        value = getattr(params, f.name)
+        if dataclasses.is_dataclass(value):
+            out[f.name] = params_to_dict(value)
+        elif isinstance(value, tuple):
+            out[f.name] = list(value)
+        else:
+            out[f.name] = value
+    return out
+
+
+def params_from_dict(
+    data: Mapping[str, Any],
+    cls: type[P] = Params,  # type: ignore[assignment]
+    prefix: str = "",
+) -> P:
+    """Rebuild a tree from :func:`params_to_dict` output; missing keys keep their defaults,
+    unknown keys and wrongly typed values raise :class:`ParamError`."""
+    if not isinstance(data, Mapping):
+        raise ParamError(f"parameter group {prefix.rstrip('.') or '<root>'}: expected an object")
+    hints = _hints(cls)
+    fields = _fields(cls)
+    kwargs: dict[str, Any] = {}
+    for name, raw in data.items():
+        key = f"{prefix}{name}"
+        if name not in fields:
+            raise ParamError(f"unknown parameter {key!r}")
+        tp = hints[name]
+        if _is_node(tp):
+            kwargs[name] = params_from_dict(raw, tp, key + ".")
+            continue
+        try:
+            value = _coerce(raw, tp)
+        except (ValueError, TypeError) as err:
+            raise ParamError(f"parameter {key}: {raw!r} is not a {_type_name(tp)}") from err
+        _check_bounds(key, value, fields[name], tp)
+        kwargs[name] = value
+    return cls(**kwargs)
