@@ -36,3 +36,18 @@ def main(
 from pico_replay.cli import maps as _maps  # noqa: E402 - registered after the app exists
 
 app.add_typer(_maps.app, name="map")
+
+from pico_replay.cli import log_cmds as _log_cmds  # noqa: E402 - registered after the app exists
+
+app.command("record")(_log_cmds.record)
+app.command("info")(_log_cmds.info)
+app.command("import")(_log_cmds.import_command)
+
+from pico_replay.cli import replay_cmds as _replay_cmds  # noqa: E402 - registered after the app
+
+app.command("replay")(_replay_cmds.replay)
+app.command("view")(_replay_cmds.view)
+
+from pico_replay.cli import demo_cmd as _demo_cmd  # noqa: E402 - registered after the app
+
+app.command("demo")(_demo_cmd.demo)

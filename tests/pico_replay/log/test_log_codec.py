@@ -1,0 +1,104 @@
+"""The packed CDR codec against the obvious rosbags path (tests/pico_replay/log/reference_codec)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+from pico_replay.log import codec, schema
+from pico_replay.log.codec import decode_group, encode_record
+from pico_replay.run.records import TickRecord
+from tests.pico_replay.log.log_support import synthetic_records, tick_records
+from tests.pico_replay.log.reference_codec import reference_encode
+
+
+def _bytes(messages: list[codec.EncodedMessage]) -> list[tuple[str, bytes, int]]:
+    return [(m.topic, bytes(m.data), m.publish_time) for m in messages]
+
+
+@settings(max_examples=300, deadline=None)
+@given(tick_records(index=5, t_ns=123_456_789))
+def test_packed_encoder_matches_rosbags_byte_for_byte(record: TickRecord) -> None:
+    assert _bytes(encode_record(record)) == _bytes(reference_encode(record))
+
+
+@settings(max_examples=300, deadline=None)
+@given(tick_records(index=5, t_ns=-987_654_321))
+def test_decode_rebuilds_the_record_bit_for_bit(record: TickRecord) -> None:
+    messages = encode_record(record)
+    back = decode_group([(m.topic, m.data) for m in messages])
+    assert _bytes(encode_record(back)) == _bytes(messages)
+    assert back.tick.index == record.tick.index
+    assert back.tick.t_ns == record.tick.t_ns
+    if record.tick.laser is not None:
+        assert back.tick.laser is not None
+        assert back.tick.laser.ranges.tobytes() == record.tick.laser.ranges.tobytes()
+        assert back.tick.laser.ranges.dtype == np.float32
+        assert not back.tick.laser.ranges.flags.writeable
+    assert back.command == record.command
+    assert back.trace.fsm == record.trace.fsm
+    assert back.trace.pose == record.trace.pose
+    assert back.ground_truth == record.ground_truth
+    assert back.events == record.events
+
+
+def test_synthetic_records_round_trip_with_equality() -> None:
+    for record in synthetic_records(60):
+        back = decode_group([(m.topic, m.data) for m in encode_record(record)])
+        assert back == record
+
+
+def test_every_topic_is_decodable_by_rosbags_as_its_declared_type() -> None:
+    store = schema.typestore()
+    seen = set()
+    for record in synthetic_records(200):
+        for message in encode_record(record):
+            msg = store.deserialize_cdr(message.data, schema.TOPIC_TYPES[message.topic])
+            seen.add(message.topic)
+            if message.topic == schema.LASER:
+                assert msg.header.frame_id == schema.LASER_FRAME
+                n = msg.ranges.size
+                assert msg.angle_max == pytest.approx(msg.angle_min + (n - 1) * msg.angle_increment)
+            if message.topic == schema.ODOM:
+                assert msg.header.frame_id == schema.ODOM_FRAME
+                yaw = codec.yaw_from_quaternion(msg.pose.pose.orientation)
+                assert yaw == pytest.approx(record.tick.odom.a, abs=1e-12)  # type: ignore[union-attr]
+    assert seen == set(schema.TOPIC_TYPES)
+
+
+def test_big_endian_cdr_falls_back_to_rosbags() -> None:
+    store = schema.typestore()
+    record = next(synthetic_records(1))
+    laser_le = encode_record(record)[1]
+    assert laser_le.topic == schema.LASER
+    msg = store.deserialize_cdr(laser_le.data, "sensor_msgs/msg/LaserScan")
+    # rosbags writes big endian when asked; our decoder must read it too.
+    big = bytes(store.serialize_cdr(msg, "sensor_msgs/msg/LaserScan", little_endian=False))
+    assert big[:2] == b"\x00\x00"
+    ranges = codec._decode_ranges(big)
+    assert ranges.tobytes() == record.tick.laser.ranges.tobytes()  # type: ignore[union-attr]
+
+
+def test_debug_arrays_of_the_wrong_shape_are_refused() -> None:
+    from pico_stack.frames import DebugGeometry, Trace
+
+    record = next(synthetic_records(1))
+    bad = TickRecord(
+        record.tick, record.command, Trace(debug=DebugGeometry(corners_in_robot=np.zeros(3)))
+    )
+    with pytest.raises(ValueError, match="corners_in_robot"):
+        encode_record(bad)
+
+
+def test_inconsistent_groups_name_the_tick_and_topic() -> None:
+    from pico_replay.errors import LogError
+
+    record = next(synthetic_records(1))
+    messages = [(m.topic, m.data) for m in encode_record(record)]
+    with pytest.raises(LogError, match="/pico/laser message missing"):
+        decode_group([m for m in messages if m[0] != schema.LASER])
+    with pytest.raises(LogError, match="no /pico/tick"):
+        decode_group(messages[1:])
+    with pytest.raises(LogError, match="two /pico/cmd_vel"):
+        decode_group([*messages, next(m for m in messages if m[0] == schema.CMD_VEL)])
