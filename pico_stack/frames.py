@@ -3,8 +3,9 @@ stack.
 
 They mirror the 2020 ``emc::IO`` API (emc_system at 82144ae, ``include/emc/io.h``):
 ``readLaserData`` and ``readOdometryData`` return the newest message since the previous call or
-nothing, and ``sendBaseReference(vx, vy, va)``, ``speak(text)`` and ``sendOpendoorRequest()`` are the outputs of
-one control-loop iteration. Times are integer nanoseconds; every array is read-only.
+nothing, and ``sendBaseReference(vx, vy, va)``, ``speak(text)`` and ``sendOpendoorRequest()``
+are the outputs of one control-loop iteration. Times are integer nanoseconds; every array is
+read-only.
 """
 
 from __future__ import annotations
