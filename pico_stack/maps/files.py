@@ -45,6 +45,9 @@ def read_scenario(path: PathLike) -> Scenario:
 
 
 def _scenario(doc: Doc, d: dict[str, object], path: Path) -> Scenario:
+    if "map" not in d and ("walls" in d or isinstance(d.get("waypoints"), list)):
+        kind = "map" if "walls" in d else "waypoint graph"
+        doc.fail("", f"is a {kind}, not a scenario (scenarios are the *.scenario.json files)")
     map_path = path.parent / doc.string(doc.require(d, "map", ""), "map")
     if not map_path.is_file():
         doc.fail("map", f"no such file {os.fspath(map_path)}")

@@ -346,3 +346,9 @@ def test_unreadable_files(tmp_path: Path) -> None:
     unknown = write(tmp_path, "what.json", {"hello": 1})
     with pytest.raises(MapError, match="not a map, waypoint graph or scenario"):
         read_any(unknown)
+
+
+def test_a_map_given_as_scenario_says_so(tmp_path: Path) -> None:
+    path = write(tmp_path, "room.json", square_map())
+    with pytest.raises(MapError, match=r"room\.json: is a map, not a scenario"):
+        read_scenario(path)
