@@ -490,6 +490,11 @@ def recorded_side(log: Path, window: Window | None = None) -> SideRun:
     win = window or Window()
     with LogReader(log) as reader:
         metadata = reader.metadata()
+        if not any(topic.startswith("/stack/") for topic in reader.summary().topics):
+            raise LogError(
+                f"{log}: records no stack outputs to compare with (an imported robot log?); "
+                "compare two versions instead, e.g. --baseline-rev HEAD"
+            )
         records: list[TickRecord] = []
         first_ns: int | None = None
         for record in reader.ticks():

@@ -180,8 +180,13 @@ def replay(
         return
 
     if baseline_from is not None:
+        # A log without a recorded spec (an imported one) gives both sides the --stack named.
+        base_stack = stack if _records_no_spec(log) else None
         base = run_side(
-            log, Side(rev=baseline_from, repo=repo), closed_loop=closed_loop, window=window
+            log,
+            Side(stack=base_stack, rev=baseline_from, repo=repo),
+            closed_loop=closed_loop,
+            window=window,
         )
     else:
         base = recorded_side(log, window)
@@ -231,6 +236,13 @@ def replay(
         {"tick": first.tick, "t_s": first.t_s, "channel": first.channel} if first else None,
     )
     raise typer.Exit(verdict.exit_code)
+
+
+def _records_no_spec(log: Path) -> bool:
+    from pico_replay.log.reader import LogReader
+
+    with LogReader(log) as reader:
+        return reader.metadata().stack is None
 
 
 def _span_s(records: Sequence[TickRecord]) -> float:

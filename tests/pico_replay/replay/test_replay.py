@@ -212,3 +212,27 @@ def test_view_writes_a_single_run_recording(escape_log: Path, tmp_path: Path) ->
     entities = {c.entity_path for c in RrdReader(str(rrd)).stream().to_chunks()}
     assert "/run/laser" in entities
     assert "/map/walls" in entities
+
+
+def test_an_imported_robot_log_replays_through_a_named_stack(tmp_path: Path) -> None:
+    from pico_replay.log.importer import import_bag
+
+    bag = Path(__file__).resolve().parents[2] / "data" / "logs" / "ros1"
+    log = tmp_path / "robot.mcap"
+    import_bag(
+        bag / "comprobo18_yycho__test_drive.bag",
+        log,
+        laser_topic="/scan",
+        odom_topic="/odom",
+        cmd_topic="/cmd_vel",
+    )
+    code, _, err = _cli("replay", str(log), "--diff")
+    assert code == 2
+    assert "--stack" in err
+    code, _, err = _cli("replay", str(log), "--stack", "escape", "--diff")
+    assert code == 3
+    assert "no stack outputs" in err
+    out = tmp_path / "replayed.mcap"
+    code, _, err = _cli("replay", str(log), "--stack", "escape", "-o", str(out))
+    assert code == 0, err
+    assert len(recorded_side(out).records) == 60
