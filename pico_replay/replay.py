@@ -350,7 +350,8 @@ def run_in_process(
                 for record in records_iter:
                     writer.write_tick(record)
                     records.append(record)
-                writer.close(sim.outcome if sim is not None else None)
+                # Open loop: the inputs, and so the run that happened, are the recorded ones.
+                writer.close(sim.outcome if sim is not None else reader.summary().outcome)
                 outcome = writer.outcome if sim is not None else None
         else:
             records = list(records_iter)

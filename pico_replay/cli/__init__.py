@@ -51,3 +51,7 @@ app.command("view")(_replay_cmds.view)
 from pico_replay.cli import demo_cmd as _demo_cmd  # noqa: E402 - registered after the app
 
 app.command("demo")(_demo_cmd.demo)
+
+from pico_replay.cli import golden_cmds as _golden_cmds  # noqa: E402 - registered after the app
+
+app.add_typer(_golden_cmds.app, name="golden")

@@ -9,6 +9,7 @@ from typing import ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from pico_stack.errors import PicoError
 
@@ -21,7 +22,7 @@ err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 def fail(message: str, code: int = 2) -> typer.Exit:
     """Print ``message`` as one line on stderr and return the ``typer.Exit`` to raise."""
-    err_console.print(f"[red]error:[/] {message}", markup=True, highlight=False)
+    err_console.print(f"[red]error:[/] {escape(message)}", markup=True, highlight=False)
     return typer.Exit(code=code)
 
 
