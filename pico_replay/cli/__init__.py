@@ -55,3 +55,7 @@ app.command("demo")(_demo_cmd.demo)
 from pico_replay.cli import golden_cmds as _golden_cmds  # noqa: E402 - registered after the app
 
 app.add_typer(_golden_cmds.app, name="golden")
+
+from pico_replay.cli import plot_cmd as _plot_cmd  # noqa: E402 - registered after the app
+
+app.command("plot")(_plot_cmd.plot)

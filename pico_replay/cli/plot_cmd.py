@@ -1,0 +1,43 @@
+"""``pico plot``: the local world of one tick of a log, as a PNG."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from pico_replay.cli._common import check_output, fail, handle_errors
+
+
+@handle_errors
+def plot(
+    log: Annotated[Path, typer.Argument(help="The log (.mcap).", show_default=False)],
+    tick: Annotated[int, typer.Option(min=0, help="The tick to draw.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The PNG to write.")],
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Perception parameter override key=value (repeatable)."),
+    ] = None,
+    size: Annotated[int, typer.Option(min=100, max=4000, help="Image side in pixels.")] = 600,
+    force: Annotated[bool, typer.Option(help="Overwrite an existing image.")] = False,
+) -> None:
+    """Draw the local world of TICK (plotLocalWorld of the group 6 wiki): the scan, the walls and
+    exit walls perception found, convex and concave corners, gaps with their set-points, the
+    control target of that tick and PICO's safe space, robot-centred (robot facing up)."""
+    from pico_replay.local_plot import local_world_png
+
+    if not log.is_file():
+        raise fail(f"{log}: no such file", 3)
+    check_output(out, force)
+    params = []
+    for item in set_ or []:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise fail(f"--set {item!r}: expected KEY=VALUE", 2)
+        params.append((key.strip(), value.strip()))
+    png = local_world_png(log, tick, params=params, size_px=size)
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_bytes(png)
+    tmp.replace(out)
+    typer.echo(str(out))
