@@ -19,6 +19,7 @@ from tests.pico_replay.log.log_support import synthetic_records, write_log
 
 ROOT = Path(__file__).parents[3]
 SCENARIO = ROOT / "maps" / "escape_basic.scenario.json"
+FAILURE_SCENARIO = ROOT / "maps" / "escape_failure2020" / "min_line_length_50.scenario.json"
 LOGS = ROOT / "tests" / "data" / "logs"
 runner = CliRunner()
 
@@ -240,3 +241,33 @@ def test_import_missing_topic_and_malformed_bags_exit_3(tmp_path: Path) -> None:
         assert result.exit_code == 3, bag
         assert "Traceback" not in result.output
         assert bag in result.stderr
+
+
+def test_ctrl_c_ends_record_with_a_finished_log(tmp_path: Path) -> None:
+    # A long run (the stuck 2020 scenario with a 1-hour limit) interrupted by SIGINT.
+    scenario = json.loads(FAILURE_SCENARIO.read_text())
+    scenario["map"] = str((FAILURE_SCENARIO.parent / scenario["map"]).resolve())
+    scenario["time_limit_s"] = 3600
+    long_run = tmp_path / "long.scenario.json"
+    long_run.write_text(json.dumps(scenario))
+    out = tmp_path / "interrupted.mcap"
+    cmd = [sys.executable, "-m", "pico_replay", "record", str(long_run), "-o", str(out)]
+    with subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, text=True) as proc:
+        part = part_path(out)
+        deadline = time.monotonic() + 60
+        while (not part.exists() or part.stat().st_size < 100_000) and time.monotonic() < deadline:
+            assert proc.poll() is None, "the recording ended before it could be interrupted"
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "interrupted" in err
+    assert "Traceback" not in err
+    assert out.exists()
+    assert not part_path(out).exists()
+    result = runner.invoke(app, ["info", str(out), "--json"])
+    assert result.exit_code == 0
+    info = json.loads(result.stdout)
+    assert info["incomplete"] is False
+    assert info["interrupted"] is True
+    assert info["ticks"] > 0
