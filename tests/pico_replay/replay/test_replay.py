@@ -236,3 +236,17 @@ def test_an_imported_robot_log_replays_through_a_named_stack(tmp_path: Path) -> 
     code, _, err = _cli("replay", str(log), "--stack", "escape", "-o", str(out))
     assert code == 0, err
     assert len(recorded_side(out).records) == 60
+
+
+FIXTURES = sorted((Path(__file__).resolve().parents[3] / "fixtures").glob("*.mcap"))
+
+
+@pytest.mark.parametrize("log", FIXTURES, ids=[p.stem for p in FIXTURES])
+def test_self_check_passes_on_every_fixture(log: Path) -> None:
+    code, out, err = _cli("replay", str(log), "--check")
+    assert code == 0, out + err
+    assert "reproduced exactly" in out
+
+
+def test_there_are_fixtures() -> None:
+    assert len(FIXTURES) >= 5
