@@ -2,14 +2,22 @@
 
 A 10-minute simulated run (12 000 ticks at 20 Hz) is made of real closed-loop runs of the escape
 stack on ``maps/escape_basic.scenario.json`` (seeds 1, 2, … until ten minutes are collected; each
-escape ends a run, so the runs are concatenated with their ticks renumbered). Then, best of three:
+escape ends a run, so the runs are concatenated with their ticks renumbered). Then:
 
-* ``write_overhead_ratio``: :meth:`LogWriter.write_tick` time per tick (zstd) divided by the
-  stack's own ``step`` time per tick (the same ticks fed open-loop to a fresh stack); target 0.10.
+* ``write_overhead_ratio``: what logging adds to a recording loop, relative to the stack. The same
+  ticks are fed open-loop to a fresh escape stack twice over, once with only ``stack.step`` per
+  tick and once with ``stack.step`` followed by :meth:`LogWriter.write_tick` (zstd; opening the
+  writer and closing it, summary and fsync included, are inside the timed loop). The ratio is
+  ``(t_with_writing - t_without) / t_without``, each the best of three runs, taken alternately in
+  one process. Work the writer hands to its child process counts only as far as it slows the loop
+  down (pipe writes, a shared core, waiting for the child at close); target 0.10.
 * ``reader_vs_rosbags``: ticks per second of :meth:`LogReader.ticks` divided by ticks per second
   of reading the same file with ``rosbags.highlevel.AnyReader`` and deserializing every message;
-  target 1.0 or more.
+  target 1.0 or more (best of three each).
 * ``mb_per_minute``: file size (MB = 10⁶ bytes) per minute of run.
+
+Also printed: ``writer_alone_us_per_tick``, the writer's loop without the stack (open to close,
+best of three); there the child's compression is on the critical path, as nothing else runs.
 
     python bench/log.py [--json] [--minutes 10]
 """
@@ -80,23 +88,41 @@ def collect_run(minutes: float) -> tuple[list[TickRecord], float]:
     return records, spent
 
 
-def stack_seconds(records: list[TickRecord]) -> float:
-    """Seconds a fresh escape stack spends in ``step`` on the ticks (open loop)."""
-    scenario = read_scenario(SCENARIO)
+def _meta() -> RunMetadata:
+    return RunMetadata(Source.sim, scenario="bench", mission=Mission.escape, seed=1)
 
-    def run() -> None:
-        stack = build_stack(StackSpec(stack="escape", seed=1), known_map=scenario.map)
+
+def loop_seconds(records: list[TickRecord], path: Path | None) -> float:
+    """Seconds of one open-loop pass of a fresh escape stack over the ticks, each tick also
+    written to a log at ``path`` if one is given (opening and closing it included)."""
+    scenario = read_scenario(SCENARIO)
+    stack = build_stack(StackSpec(stack="escape", seed=1), known_map=scenario.map)
+    if path is None:
+        start = time.perf_counter()
         for record in records:
             stack.step(record.tick)
+        return time.perf_counter() - start
+    start = time.perf_counter()
+    with LogWriter(path, metadata=_meta(), force=True) as writer:
+        for record in records:
+            stack.step(record.tick)
+            writer.write_tick(record)
+        writer.close()
+    return time.perf_counter() - start
 
-    return _best(3, run)
+
+def stack_and_write_seconds(records: list[TickRecord], path: Path) -> tuple[float, float]:
+    """Best of three of :func:`loop_seconds` without and with writing, runs alternating."""
+    without = with_writing = float("inf")
+    for _ in range(3):
+        without = min(without, loop_seconds(records, None))
+        with_writing = min(with_writing, loop_seconds(records, path))
+    return without, with_writing
 
 
 def write_seconds(records: list[TickRecord], path: Path) -> float:
-    meta = RunMetadata(Source.sim, scenario="bench", mission=Mission.escape, seed=1)
-
     def run() -> None:
-        with LogWriter(path, metadata=meta, force=True) as writer:
+        with LogWriter(path, metadata=_meta(), force=True) as writer:
             for record in records:
                 writer.write_tick(record)
 
@@ -134,17 +160,18 @@ def main() -> None:
     _log(f"simulating {args.minutes:g} min of escape runs …")
     records, loop_s = collect_run(args.minutes)
     n = len(records)
-    _log(f"{n} ticks; measuring the stack, the writer and the readers (best of 3) …")
-    stack_s = stack_seconds(records)
+    _log(f"{n} ticks; measuring the stack with and without writing, the readers (best of 3) …")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.mcap"
-        write_s = write_seconds(records, path)
+        stack_s, with_writing_s = stack_and_write_seconds(records, path)
+        alone_s = write_seconds(records, path)
         size = path.stat().st_size
         ours_s = our_read_seconds(path)
         rosbags_s = rosbags_read_seconds(path)
+    write_s = with_writing_s - stack_s
     minutes = (records[-1].tick.t_ns - records[0].tick.t_ns) / 60e9 + 1 / (60 * 20)
     figures = {
-        "write_overhead_ratio": (write_s / n) / (stack_s / n),
+        "write_overhead_ratio": write_s / stack_s,
         "write_overhead_target": WRITE_TARGET,
         "reader_vs_rosbags": (n / ours_s) / (n / rosbags_s),
         "reader_vs_rosbags_target": READER_TARGET,
@@ -152,6 +179,7 @@ def main() -> None:
         "ticks": n,
         "write_us_per_tick": write_s / n * 1e6,
         "stack_step_us_per_tick": stack_s / n * 1e6,
+        "writer_alone_us_per_tick": alone_s / n * 1e6,
         "lockstep_us_per_tick": loop_s / n * 1e6,
         "write_overhead_vs_lockstep": write_s / loop_s,
         "reader_ticks_per_s": n / ours_s,
@@ -163,10 +191,11 @@ def main() -> None:
         return
     print(f"run: {n} ticks ({minutes:.1f} min at 20 Hz), real escape stack + simulator")
     print(
-        f"write: {figures['write_us_per_tick']:.1f} µs/tick vs stack step "
+        f"write: +{figures['write_us_per_tick']:.1f} µs/tick on a stack step of "
         f"{figures['stack_step_us_per_tick']:.1f} µs/tick -> overhead "
         f"{figures['write_overhead_ratio']:.1%} (target ≤ {WRITE_TARGET:.0%}); "
-        f"vs the whole lockstep tick {figures['write_overhead_vs_lockstep']:.1%}"
+        f"vs the whole lockstep tick {figures['write_overhead_vs_lockstep']:.1%}; "
+        f"the writer alone {figures['writer_alone_us_per_tick']:.1f} µs/tick"
     )
     print(
         f"read: {figures['reader_ticks_per_s']:.0f} ticks/s vs rosbags AnyReader+deserialize "

@@ -173,11 +173,10 @@ def replay(
         + (f"; wrote {out}" if out is not None else "")
     )
     if cand.records and window.start is not None:
-        first = cand.records[0].tick
         warm = {"full": "every earlier tick", "none": "none, cold start"}.get(
             window.warmup, f"the {window.warmup} s before"
         )
-        err_console.print(f"window starts at tick {first.index}; warm-up: {warm}")
+        err_console.print(f"window starts at tick {cand.records[0].tick.index}; warm-up: {warm}")
     if cand.outcome is not None:
         err_console.print(f"candidate outcome: {_outcome_text(cand.outcome)}")
 

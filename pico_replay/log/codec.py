@@ -19,7 +19,7 @@ import math
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Final
+from typing import Any, Final, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,7 +42,9 @@ from pico_stack.geometry import Pose2
 
 __all__ = [
     "EncodedMessage",
+    "check_debug_shapes",
     "decode_group",
+    "encode_messages",
     "encode_record",
     "ns_from_stamp",
     "stamp_from_ns",
@@ -62,9 +64,12 @@ _DEBUG_FIELDS: Final = (
 )
 
 
-@dataclass(frozen=True, slots=True)
-class EncodedMessage:
-    """One serialized message of a tick group; ``publish_time`` is the message's own stamp."""
+class EncodedMessage(NamedTuple):
+    """One serialized message of a tick group; ``publish_time`` is the message's own stamp.
+
+    A named tuple rather than a frozen dataclass: eight or more are built per tick, and a frozen
+    dataclass costs about a microsecond each to construct.
+    """
 
     topic: str
     data: bytes | memoryview
@@ -155,40 +160,53 @@ def _check_shape(name: str, array: NDArray[np.float64], trailing: tuple[int, ...
         raise ValueError(f"DebugGeometry.{name} has shape {array.shape}, expected {want}")
 
 
+def check_debug_shapes(debug: DebugGeometry) -> None:
+    """Raise ``ValueError`` if an array of ``debug`` does not have its documented shape."""
+    for name, trailing in _DEBUG_FIELDS:
+        array: NDArray[np.float64] = getattr(debug, name)
+        if array.shape[1:] != trailing or not array.ndim:
+            _check_shape(name, array, trailing)
+
+
 def encode_record(record: TickRecord) -> list[EncodedMessage]:
     """Serialize one tick into its message group, in the order of :data:`schema.TOPIC_TYPES`.
 
-    The fixed-layout messages are packed directly (see "fixed-layout codecs" below); the others
-    go through the rosbags typestore. Raises ``ValueError`` if debug arrays do not have their
-    documented shapes (they would not come back as they went in).
+    Every message is packed directly (see "fixed-layout encoders" below), byte for byte what the
+    rosbags serializer writes. Raises ``ValueError`` if debug arrays do not have their documented
+    shapes (they would not come back as they went in).
     """
+    return [EncodedMessage(*message) for message in encode_messages(record)]
+
+
+def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:
+    """:func:`encode_record` as plain ``(topic, data, publish_time)`` tuples, for the writer's
+    per-tick path (building the named tuples costs as much as packing the small messages)."""
     tick, command, trace = record.tick, record.command, record.trace
     t_ns = tick.t_ns
     laser, odom, pose, gt = tick.laser, tick.odom, trace.pose, record.ground_truth
-    out = [EncodedMessage(schema.TICK, _encode_tick(record), t_ns)]
+    out = [(schema.TICK, _encode_tick(record), t_ns)]
     if laser is not None:
-        out.append(EncodedMessage(schema.LASER, _encode_scan(laser), laser.t_ns))
+        out.append((schema.LASER, _encode_scan(laser), laser.t_ns))
     if odom is not None:
-        out.append(EncodedMessage(schema.ODOM, _encode_odometry(odom), odom.t_ns))
+        out.append((schema.ODOM, _encode_odometry(odom), odom.t_ns))
     twist = _CDR_HEAD + _TWIST.pack(command.vx, command.vy, 0.0, 0.0, 0.0, command.va)
-    out.append(EncodedMessage(schema.CMD_VEL, twist, t_ns))
+    out.append((schema.CMD_VEL, twist, t_ns))
     if command.speak is not None:
-        out.append(EncodedMessage(schema.SPEAK, _encode_string(command.speak), t_ns))
+        out.append((schema.SPEAK, _encode_string(command.speak), t_ns))
     if command.open_door:
-        out.append(EncodedMessage(schema.OPEN_DOOR, _EMPTY_MSG, t_ns))
+        out.append((schema.OPEN_DOOR, _EMPTY_MSG, t_ns))
     if pose is not None:
-        out.append(EncodedMessage(schema.POSE, _encode_pose(pose, t_ns), t_ns))
+        out.append((schema.POSE, _encode_pose(pose, t_ns), t_ns))
     if trace.fsm is not None:
-        out.append(EncodedMessage(schema.FSM, _encode_fsm(trace.fsm, t_ns), t_ns))
+        out.append((schema.FSM, _encode_fsm(trace.fsm, t_ns), t_ns))
     if trace.links is not None:
-        out.append(EncodedMessage(schema.LINKS, _encode_links(trace.links, t_ns), t_ns))
+        out.append((schema.LINKS, _encode_links(trace.links, t_ns), t_ns))
     if trace.debug is not None:
-        out.append(EncodedMessage(schema.DEBUG, _encode_debug(trace.debug, t_ns), t_ns))
+        out.append((schema.DEBUG, _encode_debug(trace.debug, t_ns), t_ns))
     if gt is not None:
-        out.append(EncodedMessage(schema.GROUND_TRUTH, _encode_pose_stamped(gt, t_ns), t_ns))
-    out.extend(
-        EncodedMessage(schema.EVENTS, _encode_event(event), event.t_ns) for event in record.events
-    )
+        out.append((schema.GROUND_TRUTH, _encode_pose_stamped(gt, t_ns), t_ns))
+    if record.events:
+        out.extend((schema.EVENTS, _encode_event(e), e.t_ns) for e in record.events)
     return out
 
 
@@ -442,52 +460,77 @@ def _decode_pose_stamped_xy(data: bytes | memoryview) -> tuple[float, float]:
     return float(m.pose.position.x), float(m.pose.position.y)
 
 
+# -- fixed-layout encoders ------------------------------------------------------------------------
+#
+# Every message of a tick is packed here, not by the rosbags serializer: the writer's budget is a
+# tenth of a stack step (bench/log.py), and generic serialization is several microseconds per
+# message. The layout rules are those of the decoders above. Where a message has a constant part
+# (frame ids, the encapsulation header, zero covariances and padding) it is folded into one
+# precompiled ``struct.Struct`` per message type, so a message is one ``pack`` call (plus one
+# ``bytes.join`` for its arrays). tests/pico_replay/log checks every byte against rosbags.
+
 _CDR_HEAD: Final = b"\x00\x01\x00\x00"
-_TIME: Final = struct.Struct("<iI")
-_F32X7: Final = struct.Struct("<7f")
-_F64X7: Final = struct.Struct("<7d")
-_ZEROS_36: Final = bytes(36 * 8)
-_ZEROS_6: Final = bytes(6 * 8)
+_HEAD_TIME: Final = struct.Struct("<4siI")
+_U32_PAD4: Final = struct.Struct("<I4x")  # a sequence count followed by padding to 8
+_ZERO_U32: Final = bytes(4)
+_F4: Final = np.dtype("<f4")
+_F8: Final = np.dtype("<f8")
+_I4: Final = np.dtype("<i4")
 
 
-class _CdrBuffer:
-    """Appends little-endian CDR fields, aligning each to its size from the end of the header."""
+def _header_format(frame: str, next_align: int) -> tuple[str, bytes]:
+    """Struct format (no byte-order prefix) of the encapsulation header and a std_msgs/Header
+    with the given ``frame_id``, padded so that the next field is aligned to ``next_align``;
+    and the frame's bytes (NUL included), which ``pack`` takes after ``sec, nanosec, length``.
 
-    __slots__ = ("buf",)
+    Offsets count from the end of the 4-byte encapsulation header: stamp at 0, frame length at 8,
+    frame text at 12.
+    """
+    text = frame.encode("utf-8") + b"\x00"
+    pad = -(12 + len(text)) % next_align
+    return f"4siII{len(text)}s{pad}x", text
 
-    def __init__(self) -> None:
-        self.buf = bytearray(_CDR_HEAD)
 
-    def align(self, size: int) -> None:
-        pad = -(len(self.buf) - 4) % size
-        if pad:
-            self.buf += bytes(pad)
+def _stamped(frame: str, next_align: int, body: str) -> tuple[struct.Struct, bytes]:
+    head, text = _header_format(frame, next_align)
+    return struct.Struct("<" + head + body), text
 
-    def time(self, t_ns: int) -> None:
-        self.align(4)
-        self.buf += _TIME.pack(*divmod(t_ns, _NS_PER_S))
 
-    def string(self, text: str) -> None:
-        data = text.encode("utf-8")
-        self.align(4)
-        self.buf += _U32.pack(len(data) + 1)
-        self.buf += data
-        self.buf += b"\x00"
+# sensor_msgs/LaserScan in LASER_FRAME: 7 float32 (angles, times, range limits), ranges' count;
+# the ranges follow, then an empty intensities sequence.
+_SCAN, _SCAN_FRAME = _stamped(schema.LASER_FRAME, 4, "7fI")
+# nav_msgs/Odometry in ODOM_FRAME, empty child_frame_id, pose (7 float64), then zero pose
+# covariance, twist and twist covariance (36 + 6 + 36 float64).
+_ODOMETRY, _ODOM_FRAME = _stamped(schema.ODOM_FRAME, 4, f"I1s3x7d{(36 + 6 + 36) * 8}x")
+# geometry_msgs/PoseStamped in "map": pose (7 float64).
+_POSE_STAMPED, _MAP_FRAME = _stamped("map", 8, "7d")
+#: The body of a PoseWithCovarianceStamped: pose (7 float64) and the covariance with only its
+#: entries 0 (xx), 7 (yy) and 35 (yaw-yaw) set.
+_POSE_WC_BODY: Final = "7dd48xd216xd"
 
-    def header(self, t_ns: int, frame: str) -> None:
-        self.time(t_ns)
-        self.string(frame)
 
-    def put(self, packer: struct.Struct, align: int, *values: float | int | bool) -> None:
-        self.align(align)
-        self.buf += packer.pack(*values)
+@functools.lru_cache(maxsize=64)
+def _pose_wc(frame: str) -> tuple[struct.Struct, bytes]:
+    """The packer of a PoseWithCovarianceStamped in ``frame`` (frames repeat: cached)."""
+    return _stamped(frame, 8, _POSE_WC_BODY)
 
-    def raw(self, data: bytes, align: int) -> None:
-        self.align(align)
-        self.buf += data
 
-    def finish(self) -> bytes:
-        return bytes(self.buf)
+def _cdr_string(text: str, offset: int) -> tuple[bytes, int]:
+    """A CDR string starting at ``offset`` (relative), padding included; and the offset after."""
+    data = text.encode("utf-8")
+    pad = -offset % 4
+    out = bytes(pad) + _U32.pack(len(data) + 1) + data + b"\x00"
+    return out, offset + len(out)
+
+
+@functools.lru_cache(maxsize=256)
+def _fsm_body(machine: str, state: str, event: str | None) -> bytes:
+    """Everything of a pico_msgs/FsmState after its stamp (states repeat tick after tick)."""
+    out, offset = _cdr_string(machine, 8)
+    more, offset = _cdr_string(state, offset)
+    out += more + (b"\x00" if event is None else b"\x01")
+    more, offset = _cdr_string(event or "", offset + 1)
+    return out + more
 
 
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -521,97 +564,145 @@ def _encode_tick(record: TickRecord) -> bytes:
 
 
 def _encode_scan(laser: LaserScan) -> bytes:
-    ranges = laser.ranges
+    ranges = np.ascontiguousarray(laser.ranges, dtype=_F4)
     n = ranges.size
-    cdr = _CdrBuffer()
-    cdr.header(laser.t_ns, schema.LASER_FRAME)
-    angle_max = laser.angle_min + max(n - 1, 0) * laser.angle_increment
-    limits = (laser.angle_min, angle_max, laser.angle_increment, 0.0, 0.0)
-    cdr.put(_F32X7, 4, *limits, laser.range_min, laser.range_max)
-    cdr.buf += _U32.pack(n)
-    cdr.buf += ranges.astype("<f4", copy=False).tobytes()
-    cdr.buf += _U32.pack(0)  # no intensities
-    return cdr.finish()
+    sec, nanosec = divmod(laser.t_ns, _NS_PER_S)
+    angle_min, increment = laser.angle_min, laser.angle_increment
+    angle_max = angle_min + max(n - 1, 0) * increment
+    head = _SCAN.pack(
+        _CDR_HEAD,
+        sec,
+        nanosec,
+        len(_SCAN_FRAME),
+        _SCAN_FRAME,
+        angle_min,
+        angle_max,
+        increment,
+        0.0,
+        0.0,
+        laser.range_min,
+        laser.range_max,
+        n,
+    )
+    return b"".join((head, ranges.data, _ZERO_U32))  # ranges, then no intensities
 
 
 def _encode_odometry(odom: Odometry) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.header(odom.t_ns, schema.ODOM_FRAME)
-    cdr.string("")  # child_frame_id, empty as in 2020
-    cdr.put(_F64X7, 8, odom.x, odom.y, 0.0, *_quaternion(odom.a))
-    cdr.buf += _ZEROS_36  # pose covariance
-    cdr.buf += _ZEROS_6  # twist
-    cdr.buf += _ZEROS_36  # twist covariance
-    return cdr.finish()
+    sec, nanosec = divmod(odom.t_ns, _NS_PER_S)
+    half = 0.5 * odom.a
+    return _ODOMETRY.pack(
+        _CDR_HEAD,
+        sec,
+        nanosec,
+        len(_ODOM_FRAME),
+        _ODOM_FRAME,
+        1,  # child_frame_id: "", empty as in 2020
+        b"\x00",
+        odom.x,
+        odom.y,
+        0.0,
+        0.0,
+        0.0,
+        math.sin(half),
+        math.cos(half),
+    )
 
 
 def _encode_string(text: str) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.string(text)
-    return cdr.finish()
+    return _CDR_HEAD + _cdr_string(text, 0)[0]
 
 
 def _encode_pose(pose: PoseEstimate, t_ns: int) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.header(t_ns, pose.frame)
-    cdr.put(_F64X7, 8, pose.x, pose.y, 0.0, *_quaternion(pose.a))
-    covariance = np.zeros(36, "<f8")
-    covariance[0] = covariance[7] = pose.sigma_xy_m * pose.sigma_xy_m
-    covariance[35] = pose.sigma_a_rad * pose.sigma_a_rad
-    cdr.buf += covariance.tobytes()
-    return cdr.finish()
+    packer, frame = _pose_wc(pose.frame)
+    sec, nanosec = divmod(t_ns, _NS_PER_S)
+    sigma_xy, sigma_a = pose.sigma_xy_m, pose.sigma_a_rad
+    variance_xy = sigma_xy * sigma_xy
+    return packer.pack(
+        _CDR_HEAD,
+        sec,
+        nanosec,
+        len(frame),
+        frame,
+        pose.x,
+        pose.y,
+        0.0,
+        *_quaternion(pose.a),
+        variance_xy,
+        variance_xy,
+        sigma_a * sigma_a,
+    )
 
 
 def _encode_pose_stamped(pose: Pose2, t_ns: int) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.header(t_ns, "map")
-    cdr.put(_F64X7, 8, pose.x, pose.y, 0.0, *_quaternion(pose.a))
-    return cdr.finish()
+    sec, nanosec = divmod(t_ns, _NS_PER_S)
+    return _POSE_STAMPED.pack(
+        _CDR_HEAD,
+        sec,
+        nanosec,
+        len(_MAP_FRAME),
+        _MAP_FRAME,
+        pose.x,
+        pose.y,
+        0.0,
+        *_quaternion(pose.a),
+    )
 
 
 def _encode_fsm(fsm: FsmStatus, t_ns: int) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.time(t_ns)
-    cdr.string(fsm.machine)
-    cdr.string(fsm.state)
-    cdr.buf += b"\x01" if fsm.event is not None else b"\x00"
-    cdr.string(fsm.event or "")
-    return cdr.finish()
+    return _HEAD_TIME.pack(_CDR_HEAD, *divmod(t_ns, _NS_PER_S)) + _fsm_body(
+        fsm.machine, fsm.state, fsm.event
+    )
 
 
 def _encode_event(event: SimEvent) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.time(event.t_ns)
-    cdr.string(event.kind.value)
-    cdr.string(event.detail)
-    return cdr.finish()
+    kind, offset = _cdr_string(event.kind.value, 8)
+    detail, _ = _cdr_string(event.detail, offset)
+    return _HEAD_TIME.pack(_CDR_HEAD, *divmod(event.t_ns, _NS_PER_S)) + kind + detail
 
 
-def _sequence(cdr: _CdrBuffer, array: NDArray[Any], dtype: str) -> None:
-    """A CDR sequence: u32 element count, then the elements aligned to their size (no padding
-    when there are none, as rosbags and Fast-CDR write it)."""
-    cdr.align(4)
-    cdr.buf += _U32.pack(array.size)
-    if array.size:
-        cdr.align(np.dtype(dtype).itemsize)
-        cdr.buf += np.ascontiguousarray(array, dtype=dtype).tobytes()
+def _sequence(parts: list[bytes], offset: int, array: NDArray[Any], dtype: np.dtype[Any]) -> int:
+    """Append a CDR sequence at ``offset`` (relative, a multiple of 4) to ``parts``: u32 element
+    count, then the elements aligned to their size (no padding when there are none, as rosbags
+    and Fast-CDR write it). Returns the offset after it."""
+    if not array.size:
+        parts.append(_ZERO_U32)
+        return offset + 4
+    data = (array if array.dtype == dtype else array.astype(dtype)).tobytes()  # C order
+    if dtype.itemsize == 8 and offset % 8 == 0:  # the count leaves the elements 4 bytes short
+        parts.append(_U32_PAD4.pack(array.size))
+        offset += 8
+    else:
+        parts.append(_U32.pack(array.size))
+        offset += 4
+    parts.append(data)
+    return offset + len(data)
 
 
 def _encode_links(links: LinkCosts, t_ns: int) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.time(t_ns)
-    _sequence(cdr, links.edges[:, 0], "<i4")
-    _sequence(cdr, links.edges[:, 1], "<i4")
-    _sequence(cdr, links.costs, "<f8")
-    _sequence(cdr, np.asarray(links.path, dtype=np.int32), "<i4")
-    return cdr.finish()
+    parts = [_HEAD_TIME.pack(_CDR_HEAD, *divmod(t_ns, _NS_PER_S))]
+    offset = _sequence(parts, 8, links.edges[:, 0], _I4)
+    offset = _sequence(parts, offset, links.edges[:, 1], _I4)
+    offset = _sequence(parts, offset, links.costs, _F8)
+    _sequence(parts, offset, np.asarray(links.path, dtype=_I4), _I4)
+    return b"".join(parts)
 
 
 def _encode_debug(debug: DebugGeometry, t_ns: int) -> bytes:
-    cdr = _CdrBuffer()
-    cdr.time(t_ns)
+    # _sequence unrolled for float64 arrays: this message has six sequences, most short.
+    parts = [_HEAD_TIME.pack(_CDR_HEAD, *divmod(t_ns, _NS_PER_S))]
+    aligned_8 = True  # the next count starts at a multiple of 8 (relative); else at 4 mod 8
     for name, trailing in _DEBUG_FIELDS:
         array: NDArray[np.float64] = getattr(debug, name)
-        _check_shape(name, array, trailing)
-        _sequence(cdr, array, "<f8")
-    return cdr.finish()
+        if array.shape[1:] != trailing or not array.ndim:
+            _check_shape(name, array, trailing)
+        n = array.size
+        if not n:
+            parts.append(_ZERO_U32)
+            aligned_8 = not aligned_8
+            continue
+        parts.append(_U32_PAD4.pack(n) if aligned_8 else _U32.pack(n))
+        if array.dtype is not _F8 and array.dtype != _F8:
+            array = array.astype(_F8)
+        parts.append(array.tobytes())
+        aligned_8 = True
+    return b"".join(parts)

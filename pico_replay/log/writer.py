@@ -11,10 +11,19 @@ unsigned); ``log_time`` is when the stack consumed them, as a recorder's receive
 
 Chunks, zstd by default, are cut only between ticks, after about one second of run
 (``flush_interval_ns``) or ``chunk_size`` bytes, whichever comes first, and each is flushed to the
-OS at once. At 20 Hz with a 1000-beam scan per tick a second is about 100 KiB (scan 4.1 kB, odometry
-0.7 kB, the rest well under 1 kB); a 30 Hz scan stream would be about 150 KiB/s, so
-``chunk_size`` = 256 KiB only matters when debug geometry (particles) is logged. A crash therefore
-loses at most about one second of run, and no tick is ever split between two chunks.
+OS as soon as it is written. At 20 Hz with a 1000-beam scan per tick a second is about 100 KiB
+(scan 4.1 kB, odometry 0.7 kB, the rest well under 1 kB); a 30 Hz scan stream would be about
+150 KiB/s, so ``chunk_size`` = 256 KiB only matters when debug geometry (particles) is logged. A
+crash therefore loses at most about one second of run, and no tick is ever split between two
+chunks.
+
+The file is written by :class:`~pico_replay.log.mcap_writer.McapWriter` rather than
+``mcap.writer.Writer``, whose per-message cost alone was about four times the writer's budget of
+a tenth of a stack step (see there and ``bench/log.py``). A child process compresses and writes
+each finished chunk while the next ticks come in; the bytes do not depend on its timing, and its
+failure is raised here as a :class:`~pico_replay.errors.LogError` at the next chunk or at close.
+Ticks are encoded in batches, at most ``_BATCH_TICKS`` and never past a one-second cut (see
+:meth:`LogWriter._encode_pending`), so what a crash loses is still the open chunk.
 
 Crash safety versus atomic writes. The log is written to ``<name>.part`` next to the target and
 renamed onto it (``os.replace``, atomic within a directory) when it is closed, so a complete log
@@ -36,12 +45,12 @@ from types import TracebackType
 from typing import IO, Final
 
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
-from mcap.writer import CompressionType, Writer
 
 from pico_replay import __version__
 from pico_replay.errors import OutputExistsError
 from pico_replay.log import schema
-from pico_replay.log.codec import encode_record
+from pico_replay.log.codec import check_debug_shapes, encode_messages
+from pico_replay.log.mcap_writer import McapWriter
 from pico_replay.log.metadata import (
     OUTCOME_RECORD,
     RUN_RECORD,
@@ -63,11 +72,8 @@ __all__ = [
 DEFAULT_CHUNK_SIZE: Final = 256 * 1024
 #: Run time after which the open chunk is written out, bounding what a crash can lose.
 DEFAULT_FLUSH_INTERVAL_NS: Final = 1_000_000_000
-
-#: What the MCAP writer's own size trigger is set to: never, so chunks end only between ticks.
-_NO_SIZE_TRIGGER: Final = 1 << 62
-#: Per-message framing in a chunk: opcode, record length and the message record's fixed fields.
-_MESSAGE_OVERHEAD: Final = 1 + 8 + 2 + 4 + 8 + 8
+#: Most ticks kept for encoding in one batch (at 20 Hz the one-second cut comes first).
+_BATCH_TICKS: Final = 32
 
 
 class Compression(StrEnum):
@@ -78,10 +84,11 @@ class Compression(StrEnum):
     zstd = "zstd"
 
 
+#: The MCAP chunk compression names.
 _MCAP_COMPRESSION: Final = {
-    Compression.none: CompressionType.NONE,
-    Compression.lz4: CompressionType.LZ4,
-    Compression.zstd: CompressionType.ZSTD,
+    Compression.none: "",
+    Compression.lz4: "lz4",
+    Compression.zstd: "zstd",
 }
 
 
@@ -121,87 +128,108 @@ class LogWriter:
         self.metadata = metadata
         self._chunk_size = chunk_size
         self._flush_interval_ns = flush_interval_ns
-        self._file: IO[bytes] = open(self.part, "wb")  # noqa: SIM115 (closed in close())
-        self._writer = Writer(
-            self._file,
-            chunk_size=_NO_SIZE_TRIGGER,
-            compression=_MCAP_COMPRESSION[compression],
-        )
-        self._writer.start(profile=Profile.ROS2, library=f"pico-replay {__version__}")
-        self._channels: dict[str, int] = {}
-        self._schemas: dict[str, int] = {}
-        self._writer.add_metadata(RUN_RECORD, metadata.to_record())
-        for name, data in sorted((attachments or {}).items()):
-            self._writer.add_attachment(
-                create_time=0, log_time=0, name=name, media_type=_media_type(name), data=data
+        # Unbuffered: the MCAP writer writes whole records to the file descriptor.
+        self._file: IO[bytes] = open(self.part, "wb", buffering=0)  # noqa: SIM115 (see close())
+        try:
+            self._writer = McapWriter(
+                self._file,
+                profile=Profile.ROS2,
+                library=f"pico-replay {__version__}",
+                compression=_MCAP_COMPRESSION[compression],
             )
-        self._writer.flush()  # type: ignore[no-untyped-call]
+        except BaseException:
+            self._file.close()
+            raise
+        try:
+            self._writer.add_metadata(RUN_RECORD, metadata.to_record())
+            for name, data in sorted((attachments or {}).items()):
+                self._writer.add_attachment(name, _media_type(name), data)
+        except BaseException:
+            self._writer.abandon()
+            self._file.close()
+            raise
+        self._schemas: dict[str, int] = {}
+        self._topics: set[str] = set()
         self._last_index: int | None = None
         self._first_ns: int | None = None
         self._last_ns: int | None = None
         self._flushed_ns: int | None = None
-        self._pending_bytes = 0
+        self._pending: list[TickRecord] = []  # written, not yet encoded (see _encode_pending)
         self._events: list[SimEvent] = []
         self.tick_count = 0
         #: The outcome stored at close (given or derived); ``None`` before close or without one.
         self.outcome: Outcome | None = None
         self._closed = False
 
-    def _channel(self, topic: str) -> int:
-        channel = self._channels.get(topic)
-        if channel is None:
-            msgtype = schema.TOPIC_TYPES[topic]
-            schema_id = self._schemas.get(msgtype)
-            if schema_id is None:
-                schema_id = self._writer.register_schema(
-                    name=msgtype,
-                    encoding=SchemaEncoding.ROS2,
-                    data=schema.msgdef(msgtype).encode(),
-                )
-                self._schemas[msgtype] = schema_id
-            channel = self._writer.register_channel(
-                topic=topic,
-                message_encoding=MessageEncoding.CDR,
-                schema_id=schema_id,
-                metadata={"offered_qos_profiles": ""},
+    def _add_channel(self, topic: str) -> None:
+        """Register the channel of ``topic`` (and its schema) on first use."""
+        msgtype = schema.TOPIC_TYPES[topic]
+        schema_id = self._schemas.get(msgtype)
+        if schema_id is None:
+            schema_id = self._writer.add_schema(
+                msgtype, SchemaEncoding.ROS2, schema.msgdef(msgtype).encode()
             )
-            self._channels[topic] = channel
-        return channel
+            self._schemas[msgtype] = schema_id
+        self._writer.add_channel(
+            topic, MessageEncoding.CDR, schema_id, {"offered_qos_profiles": ""}
+        )
+        self._topics.add(topic)
 
     def write_tick(self, record: TickRecord) -> None:
-        """Append one tick (its inputs, command, trace, ground truth and events)."""
+        """Append one tick (its inputs, command, trace, ground truth and events).
+
+        Raises ``ValueError`` for a tick out of order or debug arrays of the wrong shape (see
+        :func:`~pico_replay.log.codec.encode_record`), before anything of it is written.
+        """
         if self._closed:
             raise ValueError(f"{self.path}: write_tick after close")
         tick = record.tick
+        t_ns = tick.t_ns
         if self._last_index is not None and tick.index <= self._last_index:
             raise ValueError(f"tick index {tick.index} does not follow {self._last_index}")
-        if tick.t_ns < 0:
-            raise ValueError(f"tick {tick.index} at {tick.t_ns} ns: MCAP times are unsigned")
-        if self._last_ns is not None and tick.t_ns <= self._last_ns:
-            raise ValueError(f"tick {tick.index} at {tick.t_ns} ns is not after {self._last_ns} ns")
-        messages = encode_record(record)
-        for message in messages:
-            self._writer.add_message(
-                self._channel(message.topic),
-                log_time=tick.t_ns,
-                data=message.data,  # type: ignore[arg-type] # memoryview is accepted
-                publish_time=max(message.publish_time, 0),  # unsigned; the header keeps it
-                sequence=tick.index,
-            )
-            self._pending_bytes += len(message.data) + _MESSAGE_OVERHEAD
-        self._events.extend(record.events)
-        self._last_index, self._last_ns = tick.index, tick.t_ns
-        if self._first_ns is None:
-            self._first_ns = self._flushed_ns = tick.t_ns
+        if t_ns < 0:
+            raise ValueError(f"tick {tick.index} at {t_ns} ns: MCAP times are unsigned")
+        if self._last_ns is not None and t_ns <= self._last_ns:
+            raise ValueError(f"tick {tick.index} at {t_ns} ns is not after {self._last_ns} ns")
+        if record.trace.debug is not None:
+            check_debug_shapes(record.trace.debug)
+        self._pending.append(record)
+        if record.events:
+            self._events.extend(record.events)
+        self._last_index, self._last_ns = tick.index, t_ns
+        if self._flushed_ns is None:
+            self._first_ns = self._flushed_ns = t_ns
         self.tick_count += 1
-        assert self._flushed_ns is not None
-        if (
-            self._pending_bytes >= self._chunk_size
-            or tick.t_ns - self._flushed_ns >= self._flush_interval_ns
-        ):
-            self._writer.flush()  # type: ignore[no-untyped-call]
-            self._pending_bytes = 0
-            self._flushed_ns = tick.t_ns
+        # _flushed_ns is only moved on by _encode_pending, so it may lag behind a cut the size
+        # rule made there: then this fires early, never late, and the time rule stays exact.
+        if t_ns - self._flushed_ns >= self._flush_interval_ns or len(self._pending) >= _BATCH_TICKS:
+            self._encode_pending()
+
+    def _encode_pending(self) -> None:
+        """Encode and add the pending ticks, cutting chunks as if each had been added at once.
+
+        Ticks are encoded in batches rather than one per :meth:`write_tick`: interleaved with a
+        stack step, the writer's code and data are cold every tick and it ran at half the speed
+        it has in a batch (bench/log.py). The chunks and bytes are the same; only a chunk cut by
+        its size goes to the file up to a batch later.
+        """
+        pending, self._pending = self._pending, []
+        writer = self._writer
+        add, known = writer.add_group, self._topics
+        chunk_size, interval = self._chunk_size, self._flush_interval_ns
+        flushed_ns = self._flushed_ns
+        assert flushed_ns is not None
+        for record in pending:
+            t_ns = record.tick.t_ns
+            messages = encode_messages(record)
+            for topic, _, _ in messages:
+                if topic not in known:
+                    self._add_channel(topic)
+            add(t_ns, record.tick.index, messages)  # negative publish times (stamps) become 0
+            if writer.chunk_size >= chunk_size or t_ns - flushed_ns >= interval:
+                writer.end_chunk()
+                flushed_ns = t_ns
+        self._flushed_ns = flushed_ns
 
     def close(self, outcome: Outcome | None = None, *, interrupted: bool = False) -> Path:
         """Finish the log and move it onto its final name; returns that path.
@@ -224,7 +252,9 @@ class LogWriter:
             return
         self._closed = True
         try:
-            self._writer.flush()  # type: ignore[no-untyped-call]
+            if self._pending:
+                self._encode_pending()
+            self._writer.end_chunk()
             if outcome is None and self.metadata.source.value == "sim" and self.tick_count:
                 assert self._first_ns is not None
                 assert self._last_ns is not None
@@ -236,10 +266,10 @@ class LogWriter:
                 self._writer.add_metadata(
                     OUTCOME_RECORD, outcome_to_record(outcome, interrupted=interrupted)
                 )
-            self._writer.finish()  # type: ignore[no-untyped-call]
-            self._file.flush()
+            self._writer.finish()
             os.fsync(self._file.fileno())
         finally:
+            self._writer.abandon()  # (no-op after finish) never leave the child running
             self._file.close()
 
     def __enter__(self) -> LogWriter:
