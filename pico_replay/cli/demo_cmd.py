@@ -17,8 +17,10 @@ def demo(
     ),
     force: Annotated[bool, typer.Option(help="Overwrite the files of an earlier demo.")] = False,
 ) -> None:
-    """Record the 2020 escape-room failure (MIN_LINE_LENGTH 50) in the simulator, replay it with
-    the fix (20), diff, re-simulate closed-loop and write diff.json and diff.rrd."""
+    """The main job: the 2020 escape-room failure and its fix, end to end.
+
+    Records the failure (MIN_LINE_LENGTH 50) in the simulator, replays it with the fix (20),
+    diffs, re-simulates closed-loop and writes diff.json and diff.rrd."""
     from rich.console import Console
 
     from pico_replay.demo import run_demo

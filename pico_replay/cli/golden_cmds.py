@@ -253,8 +253,10 @@ def add(
     ] = None,
     force: Annotated[bool, typer.Option(help="Re-record an existing golden log.")] = False,
 ) -> None:
-    """Record SCENARIO (closed loop, working tree's stack) as a new golden log in DIRECTORY, with
-    a default tolerance file NAME.toml and its line in DIRECTORY/README.md."""
+    """Record SCENARIO as a new golden log.
+
+    Closed loop with the working tree's stack, into DIRECTORY, with a default tolerance file
+    NAME.toml and its line in DIRECTORY/README.md."""
     from pico_replay.golden.add import add_golden
 
     if not scenario.is_file():
@@ -284,8 +286,9 @@ def coverage(
         bool, typer.Option("--json", help="Print one JSON object on stdout.")
     ] = False,
 ) -> None:
-    """Which FSM states and transitions, and which planner links, the golden logs exercise, and
-    which known ones they do not."""
+    """What the golden logs exercise: FSM states, transitions and planner links.
+
+    Also lists the known states and transitions that no log reaches."""
     from pico_replay.golden.coverage import suite_coverage
     from pico_replay.golden.suite import discover
 

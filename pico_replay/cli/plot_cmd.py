@@ -22,9 +22,11 @@ def plot(
     size: Annotated[int, typer.Option(min=100, max=4000, help="Image side in pixels.")] = 600,
     force: Annotated[bool, typer.Option(help="Overwrite an existing image.")] = False,
 ) -> None:
-    """Draw the local world of TICK (plotLocalWorld of the group 6 wiki): the scan, the walls and
-    exit walls perception found, convex and concave corners, gaps with their set-points, the
-    control target of that tick and PICO's safe space, robot-centred (robot facing up)."""
+    """Draw the local world of one tick as a PNG (plotLocalWorld).
+
+    The scan, the walls and exit walls perception found, convex and concave corners, gaps with
+    their set-points, the control target of that tick and PICO's safe space, robot-centred
+    (robot facing up)."""
     from pico_replay.local_plot import local_world_png
 
     if not log.is_file():

@@ -116,8 +116,10 @@ def replay(
     force: Annotated[bool, typer.Option(help="Overwrite existing outputs.")] = False,
     revision_label: Annotated[str | None, typer.Option(hidden=True)] = None,
 ) -> None:
-    """Replay LOG's recorded laser/odometry ticks, in lockstep and deterministically, through a
-    stack version, and optionally diff it.
+    """Replay LOG's ticks through a stack version, deterministically; optionally diff.
+
+    The recorded laser and odometry ticks are fed in lockstep, as fast as the stack runs, to the
+    stack the log recorded (or the one the options name).
 
     Exit codes: 0 no regression, 1 regression, 2 usage error, 3 unreadable or incomplete input.
     """
@@ -299,8 +301,10 @@ def view(
     out: Annotated[Path, typer.Option("--out", "-o", help="The rerun recording to write (.rrd).")],
     force: Annotated[bool, typer.Option(help="Overwrite an existing output.")] = False,
 ) -> None:
-    """Write LOG as a rerun recording (map, laser in the estimated pose, trajectories, FSM lanes,
-    commands, link costs) to browse a run frame by frame: open it with `rerun OUT`."""
+    """Write LOG as a rerun recording to browse frame by frame.
+
+    Map, laser in the estimated pose, trajectories, FSM lanes, commands and link costs; open it
+    with `rerun OUT`."""
     from pico_replay.log.reader import LogReader
     from pico_replay.replay import known_world
     from pico_replay.rerun_view import write_rrd
