@@ -175,16 +175,23 @@ def encode_record(record: TickRecord) -> list[EncodedMessage]:
     rosbags serializer writes. Raises ``ValueError`` if debug arrays do not have their documented
     shapes (they would not come back as they went in).
     """
+    if record.trace.debug is not None:
+        check_debug_shapes(record.trace.debug)
     return [EncodedMessage(*message) for message in encode_messages(record)]
 
 
 def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:
     """:func:`encode_record` as plain ``(topic, data, publish_time)`` tuples, for the writer's
-    per-tick path (building the named tuples costs as much as packing the small messages)."""
+    per-tick path (building the named tuples costs as much as packing the small messages).
+
+    The debug arrays must have been checked with :func:`check_debug_shapes` (the writer does so
+    when the tick is written, before it is encoded in a batch).
+    """
     tick, command, trace = record.tick, record.command, record.trace
     t_ns = tick.t_ns
+    sec, nanosec = divmod(t_ns, _NS_PER_S)
     laser, odom, pose, gt = tick.laser, tick.odom, trace.pose, record.ground_truth
-    out = [(schema.TICK, _encode_tick(record), t_ns)]
+    out = [(schema.TICK, _encode_tick(record, sec, nanosec), t_ns)]
     if laser is not None:
         out.append((schema.LASER, _encode_scan(laser), laser.t_ns))
     if odom is not None:
@@ -196,15 +203,18 @@ def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:
     if command.open_door:
         out.append((schema.OPEN_DOOR, _EMPTY_MSG, t_ns))
     if pose is not None:
-        out.append((schema.POSE, _encode_pose(pose, t_ns), t_ns))
-    if trace.fsm is not None:
-        out.append((schema.FSM, _encode_fsm(trace.fsm, t_ns), t_ns))
-    if trace.links is not None:
-        out.append((schema.LINKS, _encode_links(trace.links, t_ns), t_ns))
-    if trace.debug is not None:
-        out.append((schema.DEBUG, _encode_debug(trace.debug, t_ns), t_ns))
+        out.append((schema.POSE, _encode_pose(pose, sec, nanosec), t_ns))
+    fsm, links, debug = trace.fsm, trace.links, trace.debug
+    if fsm is not None or links is not None or debug is not None:
+        stamp = _HEAD_TIME.pack(_CDR_HEAD, sec, nanosec)  # how these three messages begin
+        if fsm is not None:
+            out.append((schema.FSM, stamp + _fsm_body(fsm.machine, fsm.state, fsm.event), t_ns))
+        if links is not None:
+            out.append((schema.LINKS, _encode_links(links, stamp), t_ns))
+        if debug is not None:
+            out.append((schema.DEBUG, _encode_debug(debug, stamp), t_ns))
     if gt is not None:
-        out.append((schema.GROUND_TRUTH, _encode_pose_stamped(gt, t_ns), t_ns))
+        out.append((schema.GROUND_TRUTH, _encode_pose_stamped(gt, sec, nanosec), t_ns))
     if record.events:
         out.extend((schema.EVENTS, _encode_event(e), e.t_ns) for e in record.events)
     return out
@@ -537,14 +547,15 @@ def _quaternion(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
-def _encode_tick(record: TickRecord) -> bytes:
+def _encode_tick(record: TickRecord, sec: int, nanosec: int) -> bytes:
     tick, pose, gt = record.tick, record.trace.pose, record.ground_truth
     laser, odom = tick.laser, tick.odom
     lsec, lnsec = divmod(laser.t_ns, _NS_PER_S) if laser is not None else (0, 0)
     osec, onsec = divmod(odom.t_ns, _NS_PER_S) if odom is not None else (0, 0)
     return _CDR_HEAD + _TICK.pack(
         tick.index,
-        *divmod(tick.t_ns, _NS_PER_S),
+        sec,
+        nanosec,
         laser is not None,
         lsec,
         lnsec,
@@ -612,9 +623,8 @@ def _encode_string(text: str) -> bytes:
     return _CDR_HEAD + _cdr_string(text, 0)[0]
 
 
-def _encode_pose(pose: PoseEstimate, t_ns: int) -> bytes:
+def _encode_pose(pose: PoseEstimate, sec: int, nanosec: int) -> bytes:
     packer, frame = _pose_wc(pose.frame)
-    sec, nanosec = divmod(t_ns, _NS_PER_S)
     sigma_xy, sigma_a = pose.sigma_xy_m, pose.sigma_a_rad
     variance_xy = sigma_xy * sigma_xy
     return packer.pack(
@@ -633,8 +643,7 @@ def _encode_pose(pose: PoseEstimate, t_ns: int) -> bytes:
     )
 
 
-def _encode_pose_stamped(pose: Pose2, t_ns: int) -> bytes:
-    sec, nanosec = divmod(t_ns, _NS_PER_S)
+def _encode_pose_stamped(pose: Pose2, sec: int, nanosec: int) -> bytes:
     return _POSE_STAMPED.pack(
         _CDR_HEAD,
         sec,
@@ -645,12 +654,6 @@ def _encode_pose_stamped(pose: Pose2, t_ns: int) -> bytes:
         pose.y,
         0.0,
         *_quaternion(pose.a),
-    )
-
-
-def _encode_fsm(fsm: FsmStatus, t_ns: int) -> bytes:
-    return _HEAD_TIME.pack(_CDR_HEAD, *divmod(t_ns, _NS_PER_S)) + _fsm_body(
-        fsm.machine, fsm.state, fsm.event
     )
 
 
@@ -678,8 +681,9 @@ def _sequence(parts: list[bytes], offset: int, array: NDArray[Any], dtype: np.dt
     return offset + len(data)
 
 
-def _encode_links(links: LinkCosts, t_ns: int) -> bytes:
-    parts = [_HEAD_TIME.pack(_CDR_HEAD, *divmod(t_ns, _NS_PER_S))]
+def _encode_links(links: LinkCosts, stamp: bytes) -> bytes:
+    """A pico_msgs/LinkCosts after ``stamp``, its encapsulation header and header stamp."""
+    parts = [stamp]
     offset = _sequence(parts, 8, links.edges[:, 0], _I4)
     offset = _sequence(parts, offset, links.edges[:, 1], _I4)
     offset = _sequence(parts, offset, links.costs, _F8)
@@ -687,14 +691,20 @@ def _encode_links(links: LinkCosts, t_ns: int) -> bytes:
     return b"".join(parts)
 
 
-def _encode_debug(debug: DebugGeometry, t_ns: int) -> bytes:
+def _encode_debug(debug: DebugGeometry, stamp: bytes) -> bytes:
+    """A pico_msgs/DebugGeometry after ``stamp`` (as :func:`_encode_links`); shapes checked."""
     # _sequence unrolled for float64 arrays: this message has six sequences, most short.
-    parts = [_HEAD_TIME.pack(_CDR_HEAD, *divmod(t_ns, _NS_PER_S))]
+    parts = [stamp]
     aligned_8 = True  # the next count starts at a multiple of 8 (relative); else at 4 mod 8
-    for name, trailing in _DEBUG_FIELDS:
-        array: NDArray[np.float64] = getattr(debug, name)
-        if array.shape[1:] != trailing or not array.ndim:
-            _check_shape(name, array, trailing)
+    array: NDArray[np.float64]
+    for array in (  # the order of _DEBUG_FIELDS
+        debug.segments_in_robot,
+        debug.corners_in_robot,
+        debug.corner_convex,
+        debug.gaps_in_robot,
+        debug.setpoint_in_robot,
+        debug.particles_in_map,
+    ):
         n = array.size
         if not n:
             parts.append(_ZERO_U32)
@@ -702,7 +712,8 @@ def _encode_debug(debug: DebugGeometry, t_ns: int) -> bytes:
             continue
         parts.append(_U32_PAD4.pack(n) if aligned_8 else _U32.pack(n))
         if array.dtype is not _F8 and array.dtype != _F8:
-            array = array.astype(_F8)
-        parts.append(array.tobytes())
+            parts.append(array.astype(_F8).tobytes())
+        else:
+            parts.append(array.tobytes())
         aligned_8 = True
     return b"".join(parts)
