@@ -2,14 +2,16 @@
 
 The bundled fixtures are short (10–30 s each), so checking them is dominated by starting worker
 processes. To measure the parallel check itself the benchmark records its own temporary suite of
-longer logs: ``--seconds`` (default 120) of the 2020 escape-room failure scenario with
+longer logs: ``--seconds`` (default 200) of the 2020 escape-room failure scenario with
 ``MIN_LINE_LENGTH = 50`` (PICO never escapes, so the run lasts the whole time), copied ``--logs``
 times (default 6) under different names. Every log is then a full replay of ``--seconds × 20``
 ticks plus its diff. It times :func:`pico_replay.golden.runners.run_checks` over the suite with
 one job (in process) and with two worker processes (start-up included), checks that both give the
-same results, and prints the speed-up. Target: at least 1.7× on two cores.
+same results, and prints the speed-up. Target: at least 1.7× on two cores. The machines this
+runs on are shared, so each configuration is timed ``--repeat`` times (default 3), alternating,
+and the best time of each is used.
 
-    python bench/golden.py [--json] [--seconds 120] [--logs 6]
+    python bench/golden.py [--json] [--seconds 200] [--logs 6] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -43,19 +45,22 @@ def _suite(folder: Path, seconds: float, copies: int) -> list[Path]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--seconds", type=float, default=120.0, help="simulated seconds per log")
+    parser.add_argument("--seconds", type=float, default=200.0, help="simulated seconds per log")
     parser.add_argument("--logs", type=int, default=6, help="logs in the suite")
+    parser.add_argument("--repeat", type=int, default=3, help="timings of each configuration")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory(prefix="pico-bench-golden-") as tmp:
         logs = _suite(Path(tmp), args.seconds, args.logs)
         working = working_revision()
-        started = time.perf_counter()
-        serial = run_checks(logs, jobs=1, working=working)
-        one_s = time.perf_counter() - started
-        started = time.perf_counter()
-        parallel = run_checks(logs, jobs=2, working=working)
-        two_s = time.perf_counter() - started
+        one_s = two_s = float("inf")
+        for _ in range(max(args.repeat, 1)):
+            started = time.perf_counter()
+            serial = run_checks(logs, jobs=1, working=working)
+            one_s = min(one_s, time.perf_counter() - started)
+            started = time.perf_counter()
+            parallel = run_checks(logs, jobs=2, working=working)
+            two_s = min(two_s, time.perf_counter() - started)
         ticks = sum(r.diff.ticks for r in serial.results)
     identical = serial.to_json() == parallel.to_json()
     figures = {
