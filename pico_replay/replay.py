@@ -455,7 +455,6 @@ def run_from_revision(
         args += side.to_args() + (window or Window()).to_args()
         args += ["--closed-loop"] if closed_loop else []
         args += ["--force"] if force or out is None else []
-        args += ["--revision-label", f"{side.rev}={commit}"]
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([str(shim), *filter(None, [env.get("PYTHONPATH")])])
         done = subprocess.run(args, capture_output=True, text=True, env=env, check=False)

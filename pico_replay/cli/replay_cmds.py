@@ -114,7 +114,6 @@ def replay(
         Path | None, typer.Option(help="Write a rerun recording of both runs and the diff here.")
     ] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing outputs.")] = False,
-    revision_label: Annotated[str | None, typer.Option(hidden=True)] = None,
 ) -> None:
     """Replay LOG's ticks through a stack version, deterministically; optionally diff.
 
@@ -136,7 +135,6 @@ def replay(
     )
     from pico_replay.report import dumps, junit_xml, print_summary
 
-    del revision_label  # only labels the subprocess of a revision in its command line
     if not log.is_file():
         raise fail(f"{log}: no such file", 3)
     for path in (out, junit, rrd):
