@@ -18,6 +18,7 @@ import pico_replay
 from pico_replay.diff import diff_runs
 from pico_replay.diff.verdict import DiffResult
 from pico_replay.errors import PicoError
+from pico_replay.files import atomic_write
 from pico_replay.log.reader import LogReader
 from pico_replay.record import load_scenario, record
 from pico_replay.replay import Side, known_world, recorded_side, run_side
@@ -96,7 +97,7 @@ def run_demo(
         baseline.records, fixed.records, closed_loop=outcomes, judge=("closed_loop",)
     )
     say(f"    {fixed_log}: {_outcome(fixed.outcome)}")
-    _write_text(diff_json, dumps(verdict) + "\n")
+    atomic_write(diff_json, dumps(verdict) + "\n")
 
     say(f"4/4 writing {rrd} (recorded run = baseline, replay with {FIXED} = candidate) ...")
     with LogReader(stuck_log) as reader:
@@ -114,12 +115,6 @@ def run_demo(
     return DemoResult(
         stuck_log, fixed_log, diff_json, rrd, rec.outcome, fixed.outcome, open_loop, verdict
     )
-
-
-def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def _outcome(outcome: Outcome | None) -> str:

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from pico_replay.cli._common import err_console, fail, handle_errors
+from pico_replay.files import atomic_write
 
 if TYPE_CHECKING:
     from pico_replay.golden.update import UpdatePlan
@@ -121,9 +122,7 @@ def check(
     )
     if junit is not None:
         data = junit_xml([(r.path.stem, r.diff) for r in suite.results], suite_name="pico-golden")
-        tmp = junit.with_name(f".{junit.name}.tmp")
-        tmp.write_bytes(data)
-        tmp.replace(junit)
+        atomic_write(junit, data)
     raise typer.Exit(suite.exit_code)
 
 

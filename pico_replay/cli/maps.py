@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Annotated
 
@@ -12,6 +10,7 @@ import typer
 from numpy.typing import NDArray
 
 from pico_replay.cli._common import check_output, err_console, fail, handle_errors
+from pico_replay.files import atomic_write
 from pico_stack.errors import PicoError
 from pico_stack.maps import MapFile, Scenario, VectorMap, WaypointGraph, read_any
 
@@ -82,17 +81,7 @@ def _write_png(path: Path, image: NDArray[np.uint8]) -> None:
     ok, buf = cv2.imencode(".png", image)
     if not ok:
         raise fail(f"{path}: PNG encoding failed", 3)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(buf.tobytes())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, buf.tobytes())
 
 
 @app.command("preview")

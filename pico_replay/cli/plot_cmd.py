@@ -27,6 +27,7 @@ def plot(
     The scan, the walls and exit walls perception found, convex and concave corners, gaps with
     their set-points, the control target of that tick and PICO's safe space, robot-centred
     (robot facing up)."""
+    from pico_replay.files import atomic_write
     from pico_replay.local_plot import local_world_png
 
     if not log.is_file():
@@ -39,7 +40,5 @@ def plot(
             raise fail(f"--set {item!r}: expected KEY=VALUE", 2)
         params.append((key.strip(), value.strip()))
     png = local_world_png(log, tick, params=params, size_px=size)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_bytes(png)
-    tmp.replace(out)
+    atomic_write(out, png)
     typer.echo(str(out))

@@ -124,6 +124,7 @@ def replay(
     """
     from pico_replay.diff import resolve_tolerances
     from pico_replay.diff.verdict import diff_runs
+    from pico_replay.files import atomic_write
     from pico_replay.replay import (
         Side,
         TimePoint,
@@ -232,7 +233,7 @@ def replay(
 
         print_summary(verdict, Console(highlight=False, soft_wrap=True), name=log.name)
     if junit is not None:
-        _atomic_write(junit, junit_xml([(log.stem, verdict)]))
+        atomic_write(junit, junit_xml([(log.stem, verdict)]))
     first = verdict.first_divergence
     _maybe_rrd(
         rrd,
@@ -261,12 +262,6 @@ def _outcome_text(outcome: Outcome) -> str:
 
     data = outcome_json(outcome)
     return ", ".join(f"{k} {v}" for k, v in data.items() if v is not None)
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
 
 
 def _maybe_rrd(

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pico_replay.errors import OutputExistsError
+from pico_replay.files import atomic_write
 from pico_replay.golden.suite import GoldenError
 from pico_replay.log.reader import LogReader
 from pico_replay.record import load_scenario, record
@@ -114,9 +115,7 @@ def set_readme_row(readme: Path, log: Path) -> None:
             if not lines:
                 lines = [f"# {readme.parent.name}/", "", "Golden logs of `pico golden check`."]
             lines += ["", README_HEADER, "|---|---|---|---|---|", row]
-    tmp = readme.with_name(f".{readme.name}.tmp")
-    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    tmp.replace(readme)
+    atomic_write(readme, "\n".join(lines) + "\n")
 
 
 def add_golden(
