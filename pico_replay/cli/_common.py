@@ -39,6 +39,17 @@ def handle_errors(func: Callable[P, R]) -> Callable[P, R]:
     return wrapper
 
 
+def key_values(items: list[str] | None, option: str) -> tuple[tuple[str, str], ...]:
+    """Parse repeated ``KEY=VALUE`` options (``--set``, ``--component``) in the order given."""
+    out: list[tuple[str, str]] = []
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise fail(f"{option} {item!r}: expected KEY=VALUE", 2)
+        out.append((key.strip(), value.strip()))
+    return tuple(out)
+
+
 def check_output(path: Path, force: bool) -> None:
     """Refuse to overwrite ``path`` unless ``force``."""
     if path.exists() and not force:

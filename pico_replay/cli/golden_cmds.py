@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from pico_replay.cli._common import err_console, fail, handle_errors
+from pico_replay.cli._common import err_console, fail, handle_errors, key_values
 from pico_replay.files import atomic_write
 
 if TYPE_CHECKING:
@@ -45,14 +45,9 @@ def _params(items: list[str] | None) -> tuple[tuple[str, str], ...]:
     """Parse and validate ``--set`` overrides against the working tree's parameter tree."""
     from pico_stack.params import Params, apply_overrides
 
-    out: list[tuple[str, str]] = []
-    for item in items or []:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise fail(f"--set {item!r}: expected KEY=VALUE", 2)
-        out.append((key.strip(), value.strip()))
+    out = key_values(items, "--set")
     apply_overrides(Params(), dict(out))  # a bad key or value is a usage error, before any run
-    return tuple(out)
+    return out
 
 
 @app.command("check")

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors
+from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
 
 if TYPE_CHECKING:
     from pico_replay.log.info import LogInfo
@@ -32,16 +32,6 @@ class CompressionChoice(StrEnum):
     none = "none"
     lz4 = "lz4"
     zstd = "zstd"
-
-
-def _pairs(values: list[str] | None, option: str) -> list[tuple[str, str]]:
-    out: list[tuple[str, str]] = []
-    for value in values or []:
-        key, sep, rhs = value.partition("=")
-        if not sep or not key.strip():
-            raise fail(f"{option} {value!r}: expected KEY=VALUE", 2)
-        out.append((key.strip(), rhs.strip()))
-    return out
 
 
 def _start(value: str | None) -> Any:
@@ -89,8 +79,8 @@ def record(
     from pico_replay.record import record as record_run
 
     check_output(out, force)
-    components = dict(_pairs(component, "--component"))
-    params = _pairs(set_, "--set")
+    components = dict(key_values(component, "--component"))
+    params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
 
     stop_requested = False

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from pico_replay.cli._common import check_output, fail, handle_errors
+from pico_replay.cli._common import check_output, fail, handle_errors, key_values
 
 
 @handle_errors
@@ -33,12 +33,6 @@ def plot(
     if not log.is_file():
         raise fail(f"{log}: no such file", 3)
     check_output(out, force)
-    params = []
-    for item in set_ or []:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise fail(f"--set {item!r}: expected KEY=VALUE", 2)
-        params.append((key.strip(), value.strip()))
-    png = local_world_png(log, tick, params=params, size_px=size)
+    png = local_world_png(log, tick, params=key_values(set_, "--set"), size_px=size)
     atomic_write(out, png)
     typer.echo(str(out))

@@ -9,22 +9,12 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors
+from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
 
 if TYPE_CHECKING:
     from pico_replay.run.records import Outcome, TickRecord
 
 __all__ = ["replay", "view"]
-
-
-def _pairs(items: list[str] | None, option: str) -> tuple[tuple[str, str], ...]:
-    out: list[tuple[str, str]] = []
-    for item in items or []:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise fail(f"{option} {item!r}: expected KEY=VALUE", 2)
-        out.append((key.strip(), value.strip()))
-    return tuple(out)
 
 
 @handle_errors
@@ -150,8 +140,8 @@ def replay(
     )
     overrides = {
         "stack": stack,
-        "components": _pairs(component, "--component"),
-        "params": _pairs(set_, "--set"),
+        "components": key_values(component, "--component"),
+        "params": key_values(set_, "--set"),
         "seed": seed,
         "repo": repo,
     }
