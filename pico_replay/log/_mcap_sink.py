@@ -62,7 +62,9 @@ def _compressor(compression: str) -> Callable[[memoryview], Buffer]:
     if compression == "zstd":
         import zstandard  # (only the compression in use is imported)
 
-        compress: Callable[[memoryview], bytes] = zstandard.ZstdCompressor().compress
+        # Level 1, not the default 3: on pico chunks (noisy float32 scans) it compresses to
+        # 0.649 of the records against 0.645, in three quarters of the time (bench/log.py).
+        compress: Callable[[memoryview], bytes] = zstandard.ZstdCompressor(level=1).compress
         return compress
     if compression == "lz4":
         import lz4.frame  # type: ignore[import-untyped]

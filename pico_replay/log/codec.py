@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import math
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Final, NamedTuple
 
@@ -145,10 +145,6 @@ def _types() -> _Types:
     )
 
 
-#: std_msgs/msg/Empty: the one placeholder byte ROS 2 gives an empty struct, padded.
-_EMPTY_MSG: Final = b"\x00\x01\x00\x00\x00"
-
-
 def _serialize(msg: Any, msgtype: str) -> memoryview:
     data: memoryview = schema.typestore().serialize_cdr(msg, msgtype)
     return data
@@ -162,6 +158,16 @@ def _check_shape(name: str, array: NDArray[np.float64], trailing: tuple[int, ...
 
 def check_debug_shapes(debug: DebugGeometry) -> None:
     """Raise ``ValueError`` if an array of ``debug`` does not have its documented shape."""
+    # The writer checks every tick: the documented shapes spelled out first (_DEBUG_FIELDS).
+    if (
+        debug.segments_in_robot.shape[1:] == (2, 2)
+        and debug.corners_in_robot.shape[1:] == (2,)
+        and debug.corner_convex.ndim == 1
+        and debug.gaps_in_robot.shape[1:] == (2, 2)
+        and debug.setpoint_in_robot.ndim == 1
+        and debug.particles_in_map.shape[1:] == (3,)
+    ):
+        return
     for name, trailing in _DEBUG_FIELDS:
         array: NDArray[np.float64] = getattr(debug, name)
         if array.shape[1:] != trailing or not array.ndim:
@@ -171,53 +177,13 @@ def check_debug_shapes(debug: DebugGeometry) -> None:
 def encode_record(record: TickRecord) -> list[EncodedMessage]:
     """Serialize one tick into its message group, in the order of :data:`schema.TOPIC_TYPES`.
 
-    Every message is packed directly (see "fixed-layout encoders" below), byte for byte what the
+    Every message is packed directly (see "packing" below), byte for byte what the
     rosbags serializer writes. Raises ``ValueError`` if debug arrays do not have their documented
     shapes (they would not come back as they went in).
     """
     if record.trace.debug is not None:
         check_debug_shapes(record.trace.debug)
     return [EncodedMessage(*message) for message in encode_messages(record)]
-
-
-def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:
-    """:func:`encode_record` as plain ``(topic, data, publish_time)`` tuples, for the writer's
-    per-tick path (building the named tuples costs as much as packing the small messages).
-
-    The debug arrays must have been checked with :func:`check_debug_shapes` (the writer does so
-    when the tick is written, before it is encoded in a batch).
-    """
-    tick, command, trace = record.tick, record.command, record.trace
-    t_ns = tick.t_ns
-    sec, nanosec = divmod(t_ns, _NS_PER_S)
-    laser, odom, pose, gt = tick.laser, tick.odom, trace.pose, record.ground_truth
-    out = [(schema.TICK, _encode_tick(record, sec, nanosec), t_ns)]
-    if laser is not None:
-        out.append((schema.LASER, _encode_scan(laser), laser.t_ns))
-    if odom is not None:
-        out.append((schema.ODOM, _encode_odometry(odom), odom.t_ns))
-    twist = _CDR_HEAD + _TWIST.pack(command.vx, command.vy, 0.0, 0.0, 0.0, command.va)
-    out.append((schema.CMD_VEL, twist, t_ns))
-    if command.speak is not None:
-        out.append((schema.SPEAK, _encode_string(command.speak), t_ns))
-    if command.open_door:
-        out.append((schema.OPEN_DOOR, _EMPTY_MSG, t_ns))
-    if pose is not None:
-        out.append((schema.POSE, _encode_pose(pose, sec, nanosec), t_ns))
-    fsm, links, debug = trace.fsm, trace.links, trace.debug
-    if fsm is not None or links is not None or debug is not None:
-        stamp = _HEAD_TIME.pack(_CDR_HEAD, sec, nanosec)  # how these three messages begin
-        if fsm is not None:
-            out.append((schema.FSM, stamp + _fsm_body(fsm.machine, fsm.state, fsm.event), t_ns))
-        if links is not None:
-            out.append((schema.LINKS, _encode_links(links, stamp), t_ns))
-        if debug is not None:
-            out.append((schema.DEBUG, _encode_debug(debug, stamp), t_ns))
-    if gt is not None:
-        out.append((schema.GROUND_TRUTH, _encode_pose_stamped(gt, sec, nanosec), t_ns))
-    if record.events:
-        out.extend((schema.EVENTS, _encode_event(e), e.t_ns) for e in record.events)
-    return out
 
 
 def _readonly_copy(array: NDArray[Any], dtype: type) -> NDArray[Any]:
@@ -470,22 +436,36 @@ def _decode_pose_stamped_xy(data: bytes | memoryview) -> tuple[float, float]:
     return float(m.pose.position.x), float(m.pose.position.y)
 
 
-# -- fixed-layout encoders ------------------------------------------------------------------------
+# -- packing: ticks straight into MCAP Message records --------------------------------------------
 #
 # Every message of a tick is packed here, not by the rosbags serializer: the writer's budget is a
 # tenth of a stack step (bench/log.py), and generic serialization is several microseconds per
-# message. The layout rules are those of the decoders above. Where a message has a constant part
-# (frame ids, the encapsulation header, zero covariances and padding) it is folded into one
-# precompiled ``struct.Struct`` per message type, so a message is one ``pack`` call (plus one
-# ``bytes.join`` for its arrays). tests/pico_replay/log checks every byte against rosbags.
+# message. The layout rules are those of the decoders above. Each message type has one
+# precompiled ``struct.Struct`` that holds the MCAP Message record head (opcode, record length,
+# channel id, sequence, log time, publish time: https://mcap.dev/spec#message-op0x05) followed by
+# the CDR body with its constant parts folded in (encapsulation header, frame ids, zero
+# covariances, padding), so a message is one ``pack`` appended to the chunk (plus its arrays).
+# CDR alignment counts from the end of the encapsulation header, so the unaligned MCAP head in
+# front changes no byte of the body. tests/pico_replay/log checks every byte against rosbags.
 
+_OP_MESSAGE: Final = 0x05
+#: The Message record head: opcode, record length, channel id, sequence, log and publish time.
+_HEAD: Final = "<BQHIQQ"
+_HEAD_SIZE: Final = struct.calcsize(_HEAD)
+#: What a Message record's length counts besides the data: channel id, sequence and two times.
+_HEAD_FIXED: Final = _HEAD_SIZE - 9
 _CDR_HEAD: Final = b"\x00\x01\x00\x00"
-_HEAD_TIME: Final = struct.Struct("<4siI")
 _U32_PAD4: Final = struct.Struct("<I4x")  # a sequence count followed by padding to 8
+_U64: Final = struct.Struct("<Q")
 _ZERO_U32: Final = bytes(4)
 _F4: Final = np.dtype("<f4")
 _F8: Final = np.dtype("<f8")
 _I4: Final = np.dtype("<i4")
+
+
+def _message(body: str) -> struct.Struct:
+    """The packer of a Message record whose CDR body has the format ``body`` (no byte order)."""
+    return struct.Struct(_HEAD + body)
 
 
 def _header_format(frame: str, next_align: int) -> tuple[str, bytes]:
@@ -501,26 +481,44 @@ def _header_format(frame: str, next_align: int) -> tuple[str, bytes]:
     return f"4siII{len(text)}s{pad}x", text
 
 
-def _stamped(frame: str, next_align: int, body: str) -> tuple[struct.Struct, bytes]:
+def _stamped(frame: str, next_align: int, body: str) -> tuple[struct.Struct, bytes, int]:
+    """A message packer with a std_msgs/Header in ``frame``, the frame's bytes, and the record
+    length of the message (without what follows the packed part)."""
     head, text = _header_format(frame, next_align)
-    return struct.Struct("<" + head + body), text
+    packer = _message(head + body)
+    return packer, text, packer.size - 9
 
 
+#: Head, CDR header and stamp: how FsmState, LinkCosts, DebugGeometry and SimEvent begin.
+_STAMP: Final = _message("4siI")
+_STAMP_LENGTH: Final = _STAMP.size - 9
+#: The head alone, for a body packed elsewhere.
+_BARE: Final = _message("")
+#: pico_msgs/Tick: index, stamp, has_laser, laser stamp, four float64 of the scan, has_odom, odom
+#: stamp, odometry pose (3 float64), pose yaw, ground-truth yaw (the layout of ``_TICK``).
+_M_TICK: Final = _message("4s" + _TICK.format[1:])
+_TICK_LENGTH: Final = _M_TICK.size - 9
+_M_TWIST: Final = _message("4s6d")
+_TWIST_LENGTH: Final = _M_TWIST.size - 9
 # sensor_msgs/LaserScan in LASER_FRAME: 7 float32 (angles, times, range limits), ranges' count;
 # the ranges follow, then an empty intensities sequence.
-_SCAN, _SCAN_FRAME = _stamped(schema.LASER_FRAME, 4, "7fI")
+_M_SCAN, _SCAN_FRAME, _SCAN_LENGTH = _stamped(schema.LASER_FRAME, 4, "7fI")
 # nav_msgs/Odometry in ODOM_FRAME, empty child_frame_id, pose (7 float64), then zero pose
 # covariance, twist and twist covariance (36 + 6 + 36 float64).
-_ODOMETRY, _ODOM_FRAME = _stamped(schema.ODOM_FRAME, 4, f"I1s3x7d{(36 + 6 + 36) * 8}x")
+_M_ODOMETRY, _ODOM_FRAME, _ODOMETRY_LENGTH = _stamped(
+    schema.ODOM_FRAME, 4, f"I1s3x7d{(36 + 6 + 36) * 8}x"
+)
 # geometry_msgs/PoseStamped in "map": pose (7 float64).
-_POSE_STAMPED, _MAP_FRAME = _stamped("map", 8, "7d")
+_M_POSE_STAMPED, _MAP_FRAME, _POSE_STAMPED_LENGTH = _stamped("map", 8, "7d")
 #: The body of a PoseWithCovarianceStamped: pose (7 float64) and the covariance with only its
 #: entries 0 (xx), 7 (yy) and 35 (yaw-yaw) set.
 _POSE_WC_BODY: Final = "7dd48xd216xd"
+#: std_msgs/msg/Empty: the one placeholder byte ROS 2 gives an empty struct, padded.
+_EMPTY_MSG: Final = b"\x00\x01\x00\x00\x00"
 
 
 @functools.lru_cache(maxsize=64)
-def _pose_wc(frame: str) -> tuple[struct.Struct, bytes]:
+def _pose_wc(frame: str) -> tuple[struct.Struct, bytes, int]:
     """The packer of a PoseWithCovarianceStamped in ``frame`` (frames repeat: cached)."""
     return _stamped(frame, 8, _POSE_WC_BODY)
 
@@ -543,158 +541,36 @@ def _fsm_body(machine: str, state: str, event: str | None) -> bytes:
     return out + more
 
 
-def _quaternion(yaw: float) -> tuple[float, float, float, float]:
-    return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
-
-
-def _encode_tick(record: TickRecord, sec: int, nanosec: int) -> bytes:
-    tick, pose, gt = record.tick, record.trace.pose, record.ground_truth
-    laser, odom = tick.laser, tick.odom
-    lsec, lnsec = divmod(laser.t_ns, _NS_PER_S) if laser is not None else (0, 0)
-    osec, onsec = divmod(odom.t_ns, _NS_PER_S) if odom is not None else (0, 0)
-    return _CDR_HEAD + _TICK.pack(
-        tick.index,
-        sec,
-        nanosec,
-        laser is not None,
-        lsec,
-        lnsec,
-        laser.angle_min if laser is not None else 0.0,
-        laser.angle_increment if laser is not None else 0.0,
-        laser.range_min if laser is not None else 0.0,
-        laser.range_max if laser is not None else 0.0,
-        odom is not None,
-        osec,
-        onsec,
-        odom.x if odom is not None else 0.0,
-        odom.y if odom is not None else 0.0,
-        odom.a if odom is not None else 0.0,
-        pose.a if pose is not None else 0.0,
-        gt.a if gt is not None else 0.0,
-    )
-
-
-def _encode_scan(laser: LaserScan) -> bytes:
-    ranges = np.ascontiguousarray(laser.ranges, dtype=_F4)
-    n = ranges.size
-    sec, nanosec = divmod(laser.t_ns, _NS_PER_S)
-    angle_min, increment = laser.angle_min, laser.angle_increment
-    angle_max = angle_min + max(n - 1, 0) * increment
-    head = _SCAN.pack(
-        _CDR_HEAD,
-        sec,
-        nanosec,
-        len(_SCAN_FRAME),
-        _SCAN_FRAME,
-        angle_min,
-        angle_max,
-        increment,
-        0.0,
-        0.0,
-        laser.range_min,
-        laser.range_max,
-        n,
-    )
-    return b"".join((head, ranges.data, _ZERO_U32))  # ranges, then no intensities
-
-
-def _encode_odometry(odom: Odometry) -> bytes:
-    sec, nanosec = divmod(odom.t_ns, _NS_PER_S)
-    half = 0.5 * odom.a
-    return _ODOMETRY.pack(
-        _CDR_HEAD,
-        sec,
-        nanosec,
-        len(_ODOM_FRAME),
-        _ODOM_FRAME,
-        1,  # child_frame_id: "", empty as in 2020
-        b"\x00",
-        odom.x,
-        odom.y,
-        0.0,
-        0.0,
-        0.0,
-        math.sin(half),
-        math.cos(half),
-    )
-
-
-def _encode_string(text: str) -> bytes:
-    return _CDR_HEAD + _cdr_string(text, 0)[0]
-
-
-def _encode_pose(pose: PoseEstimate, sec: int, nanosec: int) -> bytes:
-    packer, frame = _pose_wc(pose.frame)
-    sigma_xy, sigma_a = pose.sigma_xy_m, pose.sigma_a_rad
-    variance_xy = sigma_xy * sigma_xy
-    return packer.pack(
-        _CDR_HEAD,
-        sec,
-        nanosec,
-        len(frame),
-        frame,
-        pose.x,
-        pose.y,
-        0.0,
-        *_quaternion(pose.a),
-        variance_xy,
-        variance_xy,
-        sigma_a * sigma_a,
-    )
-
-
-def _encode_pose_stamped(pose: Pose2, sec: int, nanosec: int) -> bytes:
-    return _POSE_STAMPED.pack(
-        _CDR_HEAD,
-        sec,
-        nanosec,
-        len(_MAP_FRAME),
-        _MAP_FRAME,
-        pose.x,
-        pose.y,
-        0.0,
-        *_quaternion(pose.a),
-    )
-
-
-def _encode_event(event: SimEvent) -> bytes:
-    kind, offset = _cdr_string(event.kind.value, 8)
-    detail, _ = _cdr_string(event.detail, offset)
-    return _HEAD_TIME.pack(_CDR_HEAD, *divmod(event.t_ns, _NS_PER_S)) + kind + detail
-
-
-def _sequence(parts: list[bytes], offset: int, array: NDArray[Any], dtype: np.dtype[Any]) -> int:
-    """Append a CDR sequence at ``offset`` (relative, a multiple of 4) to ``parts``: u32 element
-    count, then the elements aligned to their size (no padding when there are none, as rosbags
-    and Fast-CDR write it). Returns the offset after it."""
+def _sequence(buf: bytearray, offset: int, array: NDArray[Any], dtype: np.dtype[Any]) -> int:
+    """Append a CDR sequence at ``offset`` (relative to the CDR body, a multiple of 4) to
+    ``buf``: u32 element count, then the elements aligned to their size (no padding when there
+    are none, as rosbags and Fast-CDR write it). Returns the offset after it."""
     if not array.size:
-        parts.append(_ZERO_U32)
+        buf += _ZERO_U32
         return offset + 4
     data = (array if array.dtype == dtype else array.astype(dtype)).tobytes()  # C order
     if dtype.itemsize == 8 and offset % 8 == 0:  # the count leaves the elements 4 bytes short
-        parts.append(_U32_PAD4.pack(array.size))
+        buf += _U32_PAD4.pack(array.size)
         offset += 8
     else:
-        parts.append(_U32.pack(array.size))
+        buf += _U32.pack(array.size)
         offset += 4
-    parts.append(data)
+    buf += data
     return offset + len(data)
 
 
-def _encode_links(links: LinkCosts, stamp: bytes) -> bytes:
-    """A pico_msgs/LinkCosts after ``stamp``, its encapsulation header and header stamp."""
-    parts = [stamp]
-    offset = _sequence(parts, 8, links.edges[:, 0], _I4)
-    offset = _sequence(parts, offset, links.edges[:, 1], _I4)
-    offset = _sequence(parts, offset, links.costs, _F8)
-    _sequence(parts, offset, np.asarray(links.path, dtype=_I4), _I4)
-    return b"".join(parts)
+def _links_body(buf: bytearray, links: LinkCosts) -> None:
+    """Append a pico_msgs/LinkCosts after its stamp."""
+    offset = _sequence(buf, 8, links.edges[:, 0], _I4)
+    offset = _sequence(buf, offset, links.edges[:, 1], _I4)
+    offset = _sequence(buf, offset, links.costs, _F8)
+    _sequence(buf, offset, np.asarray(links.path, dtype=_I4), _I4)
 
 
-def _encode_debug(debug: DebugGeometry, stamp: bytes) -> bytes:
-    """A pico_msgs/DebugGeometry after ``stamp`` (as :func:`_encode_links`); shapes checked."""
-    # _sequence unrolled for float64 arrays: this message has six sequences, most short.
-    parts = [stamp]
+def _debug_body(buf: bytearray, debug: DebugGeometry) -> None:
+    """Append a pico_msgs/DebugGeometry after its stamp (shapes checked by the caller)."""
+    # Six float64 sequences, most of them short: _sequence unrolled, one join per message.
+    parts: list[Any] = []  # bytes and float64 arrays, joined through the buffer protocol
     aligned_8 = True  # the next count starts at a multiple of 8 (relative); else at 4 mod 8
     array: NDArray[np.float64]
     for array in (  # the order of _DEBUG_FIELDS
@@ -706,14 +582,378 @@ def _encode_debug(debug: DebugGeometry, stamp: bytes) -> bytes:
         debug.particles_in_map,
     ):
         n = array.size
-        if not n:
+        if n:
+            parts += (
+                _U32_PAD4.pack(n) if aligned_8 else _U32.pack(n),
+                array if array.dtype is _F8 else _f8(array),
+            )
+            aligned_8 = True
+        else:
             parts.append(_ZERO_U32)
             aligned_8 = not aligned_8
-            continue
-        parts.append(_U32_PAD4.pack(n) if aligned_8 else _U32.pack(n))
-        if array.dtype is not _F8 and array.dtype != _F8:
-            parts.append(array.astype(_F8).tobytes())
+    try:
+        buf += b"".join(parts)
+    except BufferError:  # an array that is not C-contiguous
+        buf += b"".join(_f8(part) if isinstance(part, np.ndarray) else part for part in parts)
+
+
+def _f8(array: NDArray[Any]) -> bytes:
+    """The elements of ``array`` as little-endian float64, in C order."""
+    return np.ascontiguousarray(array, dtype=_F8).tobytes()
+
+
+def _event_body(event: SimEvent) -> bytes:
+    kind, offset = _cdr_string(event.kind.value, 8)
+    detail, _ = _cdr_string(event.detail, offset)
+    return kind + detail
+
+
+#: Index of each topic in :data:`schema.TOPIC_TYPES` (a packer's channel slots).
+_TOPICS: Final = tuple(schema.TOPIC_TYPES)
+(
+    _S_TICK,
+    _S_LASER,
+    _S_ODOM,
+    _S_CMD_VEL,
+    _S_SPEAK,
+    _S_OPEN_DOOR,
+    _S_POSE,
+    _S_FSM,
+    _S_LINKS,
+    _S_DEBUG,
+    _S_GROUND_TRUTH,
+    _S_EVENTS,
+) = (
+    _TOPICS.index(topic)
+    for topic in (
+        schema.TICK,
+        schema.LASER,
+        schema.ODOM,
+        schema.CMD_VEL,
+        schema.SPEAK,
+        schema.OPEN_DOOR,
+        schema.POSE,
+        schema.FSM,
+        schema.LINKS,
+        schema.DEBUG,
+        schema.GROUND_TRUTH,
+        schema.EVENTS,
+    )
+)
+#: A channel as a packer uses it: its id and its message index in the open chunk (flat
+#: ``log time, offset`` pairs), a list the packer keeps.
+Channel = tuple[int, list[int]]
+
+
+class TickPacker:
+    """Packs ticks as MCAP Message records into a chunk: the log writer's per-tick path.
+
+    ``channel(topic)`` gives the :data:`Channel` of a topic. It is called once per topic, on its
+    first message, before that message is packed, and may append records (the channel's schema
+    and channel records) to the chunk itself.
+    """
+
+    def __init__(self, channel: Callable[[str], Channel]) -> None:
+        self._channel = channel
+        self._slots: list[Channel | None] = [None] * len(_TOPICS)
+
+    def _new(self, slot: int) -> Channel:
+        channel = self._slots[slot] = self._channel(_TOPICS[slot])
+        return channel
+
+    def pack(self, record: TickRecord, log_time: int, chunk: bytearray) -> None:
+        """Append the messages of ``record`` to ``chunk``, in the order of
+        :data:`schema.TOPIC_TYPES`, and each one's ``log time, offset`` to its channel's index.
+
+        Every message gets ``log_time`` and ``sequence = tick.index``; sensor messages and events
+        keep their own stamp as publish time, clamped at 0 (MCAP times are unsigned). The debug
+        arrays must have been checked with :func:`check_debug_shapes`.
+        """
+        slots = self._slots
+        tick, command, trace = record.tick, record.command, record.trace
+        sequence, t_ns = tick.index, tick.t_ns
+        sec, nanosec = divmod(t_ns, _NS_PER_S)
+        laser, odom, pose, gt = tick.laser, tick.odom, trace.pose, record.ground_truth
+
+        channel, entries = slots[_S_TICK] or self._new(_S_TICK)
+        entries += (log_time, len(chunk))
+        if laser is None:
+            lsec = lnsec = 0
+            angle_min = increment = range_min = range_max = 0.0
         else:
-            parts.append(array.tobytes())
-        aligned_8 = True
-    return b"".join(parts)
+            lsec, lnsec = divmod(laser.t_ns, _NS_PER_S)
+            angle_min, increment = laser.angle_min, laser.angle_increment
+            range_min, range_max = laser.range_min, laser.range_max
+        if odom is None:
+            osec = onsec = 0
+            odom_x = odom_y = odom_a = 0.0
+        else:
+            osec, onsec = divmod(odom.t_ns, _NS_PER_S)
+            odom_x, odom_y, odom_a = odom.x, odom.y, odom.a
+        chunk += _M_TICK.pack(
+            _OP_MESSAGE,
+            _TICK_LENGTH,
+            channel,
+            sequence,
+            log_time,
+            log_time,
+            _CDR_HEAD,
+            sequence,
+            sec,
+            nanosec,
+            laser is not None,
+            lsec,
+            lnsec,
+            angle_min,
+            increment,
+            range_min,
+            range_max,
+            odom is not None,
+            osec,
+            onsec,
+            odom_x,
+            odom_y,
+            odom_a,
+            pose.a if pose is not None else 0.0,
+            gt.a if gt is not None else 0.0,
+        )
+        if laser is not None:
+            channel, entries = slots[_S_LASER] or self._new(_S_LASER)
+            entries += (log_time, len(chunk))
+            ranges = laser.ranges
+            if ranges.dtype is not _F4 or not ranges.flags.c_contiguous:
+                ranges = np.ascontiguousarray(ranges, dtype=_F4)
+            n = ranges.size
+            chunk += _M_SCAN.pack(
+                _OP_MESSAGE,
+                _SCAN_LENGTH + 4 * n + 4,
+                channel,
+                sequence,
+                log_time,
+                laser.t_ns if laser.t_ns > 0 else 0,
+                _CDR_HEAD,
+                lsec,
+                lnsec,
+                len(_SCAN_FRAME),
+                _SCAN_FRAME,
+                angle_min,
+                angle_min + max(n - 1, 0) * increment,  # angle_max
+                increment,
+                0.0,
+                0.0,
+                range_min,
+                range_max,
+                n,
+            )
+            chunk += ranges.data
+            chunk += _ZERO_U32  # no intensities
+        if odom is not None:
+            channel, entries = slots[_S_ODOM] or self._new(_S_ODOM)
+            entries += (log_time, len(chunk))
+            half = 0.5 * odom_a
+            chunk += _M_ODOMETRY.pack(
+                _OP_MESSAGE,
+                _ODOMETRY_LENGTH,
+                channel,
+                sequence,
+                log_time,
+                odom.t_ns if odom.t_ns > 0 else 0,
+                _CDR_HEAD,
+                osec,
+                onsec,
+                len(_ODOM_FRAME),
+                _ODOM_FRAME,
+                1,  # child_frame_id: "", empty as in 2020
+                b"\x00",
+                odom_x,
+                odom_y,
+                0.0,
+                0.0,
+                0.0,
+                math.sin(half),
+                math.cos(half),
+            )
+        channel, entries = slots[_S_CMD_VEL] or self._new(_S_CMD_VEL)
+        entries += (log_time, len(chunk))
+        chunk += _M_TWIST.pack(
+            _OP_MESSAGE,
+            _TWIST_LENGTH,
+            channel,
+            sequence,
+            log_time,
+            log_time,
+            _CDR_HEAD,
+            command.vx,
+            command.vy,
+            0.0,
+            0.0,
+            0.0,
+            command.va,
+        )
+        if command.speak is not None:
+            body = _CDR_HEAD + _cdr_string(command.speak, 0)[0]
+            self._bytes(_S_SPEAK, sequence, log_time, log_time, body, chunk)
+        if command.open_door:
+            self._bytes(_S_OPEN_DOOR, sequence, log_time, log_time, _EMPTY_MSG, chunk)
+        if pose is not None:
+            channel, entries = slots[_S_POSE] or self._new(_S_POSE)
+            entries += (log_time, len(chunk))
+            packer, frame, length = _pose_wc(pose.frame)
+            sigma_xy, sigma_a, half = pose.sigma_xy_m, pose.sigma_a_rad, 0.5 * pose.a
+            variance_xy = sigma_xy * sigma_xy
+            chunk += packer.pack(
+                _OP_MESSAGE,
+                length,
+                channel,
+                sequence,
+                log_time,
+                log_time,
+                _CDR_HEAD,
+                sec,
+                nanosec,
+                len(frame),
+                frame,
+                pose.x,
+                pose.y,
+                0.0,
+                0.0,
+                0.0,
+                math.sin(half),
+                math.cos(half),
+                variance_xy,
+                variance_xy,
+                sigma_a * sigma_a,
+            )
+        fsm, links, debug = trace.fsm, trace.links, trace.debug
+        if fsm is not None:
+            channel, entries = slots[_S_FSM] or self._new(_S_FSM)
+            entries += (log_time, len(chunk))
+            body = _fsm_body(fsm.machine, fsm.state, fsm.event)
+            chunk += _STAMP.pack(
+                _OP_MESSAGE,
+                _STAMP_LENGTH + len(body),
+                channel,
+                sequence,
+                log_time,
+                log_time,
+                _CDR_HEAD,
+                sec,
+                nanosec,
+            )
+            chunk += body
+        if links is not None:
+            start = self._stamp(_S_LINKS, sequence, log_time, log_time, sec, nanosec, chunk)
+            _links_body(chunk, links)
+            _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
+        if debug is not None:
+            start = self._stamp(_S_DEBUG, sequence, log_time, log_time, sec, nanosec, chunk)
+            _debug_body(chunk, debug)
+            _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
+        if gt is not None:
+            channel, entries = slots[_S_GROUND_TRUTH] or self._new(_S_GROUND_TRUTH)
+            entries += (log_time, len(chunk))
+            half = 0.5 * gt.a
+            chunk += _M_POSE_STAMPED.pack(
+                _OP_MESSAGE,
+                _POSE_STAMPED_LENGTH,
+                channel,
+                sequence,
+                log_time,
+                log_time,
+                _CDR_HEAD,
+                sec,
+                nanosec,
+                len(_MAP_FRAME),
+                _MAP_FRAME,
+                gt.x,
+                gt.y,
+                0.0,
+                0.0,
+                0.0,
+                math.sin(half),
+                math.cos(half),
+            )
+        for event in record.events:
+            stamp = event.t_ns
+            esec, ensec = divmod(stamp, _NS_PER_S)
+            start = self._stamp(_S_EVENTS, sequence, log_time, stamp, esec, ensec, chunk)
+            chunk += _event_body(event)
+            _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
+
+    def _bytes(
+        self,
+        slot: int,
+        sequence: int,
+        log_time: int,
+        publish_time: int,
+        body: bytes,
+        chunk: bytearray,
+    ) -> None:
+        """Append a message whose CDR body is ``body``."""
+        channel, entries = self._slots[slot] or self._new(slot)
+        entries += (log_time, len(chunk))
+        chunk += _BARE.pack(
+            _OP_MESSAGE, _HEAD_FIXED + len(body), channel, sequence, log_time, publish_time
+        )
+        chunk += body
+
+    def _stamp(
+        self,
+        slot: int,
+        sequence: int,
+        log_time: int,
+        publish_time: int,
+        sec: int,
+        nanosec: int,
+        chunk: bytearray,
+    ) -> int:
+        """Start a message with the CDR header and a stamp, to be continued by the caller, who
+        sets its record length once it is complete; returns its offset."""
+        channel, entries = self._slots[slot] or self._new(slot)
+        start = len(chunk)
+        entries += (log_time, start)
+        chunk += _STAMP.pack(
+            _OP_MESSAGE,
+            0,
+            channel,
+            sequence,
+            log_time,
+            publish_time if publish_time > 0 else 0,
+            _CDR_HEAD,
+            sec,
+            nanosec,
+        )
+        return start
+
+
+def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:
+    """:func:`encode_record` as plain ``(topic, data, publish_time)`` tuples.
+
+    The messages :class:`TickPacker` writes, cut out of their records. The debug arrays must have
+    been checked with :func:`check_debug_shapes`.
+    """
+    chunk = bytearray()
+    offsets: list[tuple[int, str]] = []
+    channels: dict[str, Channel] = {}
+
+    def channel(topic: str) -> Channel:
+        channels[topic] = (len(channels) + 1, [])
+        return channels[topic]
+
+    TickPacker(channel).pack(record, 0, chunk)
+    for topic, (_, entries) in channels.items():
+        offsets += ((offset, topic) for offset in entries[1::2])
+    offsets.sort()
+    tick = record.tick
+    stamps = {schema.LASER: tick.laser, schema.ODOM: tick.odom}
+    events = iter(record.events)
+    out = []
+    ends = [offset for offset, _ in offsets[1:]] + [len(chunk)]
+    for (start, topic), end in zip(offsets, ends, strict=True):
+        if topic == schema.EVENTS:
+            publish_time = next(events).t_ns
+        else:
+            stamped = stamps.get(topic)
+            publish_time = tick.t_ns if stamped is None else stamped.t_ns
+        out.append((topic, bytes(chunk[start + _HEAD_SIZE : end]), publish_time))
+    return out

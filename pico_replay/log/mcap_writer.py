@@ -48,7 +48,7 @@ import struct
 import subprocess
 import sys
 import zlib
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Final
 
@@ -142,7 +142,8 @@ class McapWriter:
         self._compression = compression
         self._schemas: list[bytes] = []
         self._channels: list[bytes] = []
-        self._channel_ids: set[int] = set()
+        #: channel id -> flat (log time, offset) pairs of its messages in the open chunk
+        self._entries: dict[int, list[int]] = {}
         self._topic_ids: dict[str, int] = {}
         self._counts: dict[int, int] = {}
         self._message_count = 0
@@ -175,19 +176,35 @@ class McapWriter:
         self._sent.append(None)
 
     def _new_chunk(self) -> None:
-        #: The records of the open chunk, in order: kept as parts and joined once when the chunk
-        #: is handed over, so growing a chunk costs no reallocation.
-        self._chunk: list[bytes | bytearray | memoryview] = []
-        self._chunk_size = 0
-        #: channel id -> flat (log time, offset in the chunk) pairs of its messages.
-        self._chunk_index: dict[int, list[int]] = {}
+        #: The records of the open chunk, in order.
+        self._chunk = bytearray()
         self._chunk_start_ns = _NO_TIME
         self._chunk_end_ns = 0
 
     @property
+    def chunk(self) -> bytearray:
+        """The records of the open chunk, for a caller that packs Message records itself (as
+        :class:`~pico_replay.log.codec.TickPacker` does): append whole records only, each with
+        its log time and offset appended to :meth:`entries` of its channel, and report their
+        time span with :meth:`note_times`. A new one is opened when the chunk ends."""
+        return self._chunk
+
+    def entries(self, channel_id: int) -> list[int]:
+        """The message index of a channel in the open chunk: flat ``log time, offset`` pairs.
+
+        The same list for the whole file (emptied when a chunk ends), so a caller may keep it.
+        """
+        return self._entries[channel_id]
+
+    def note_times(self, start_ns: int, end_ns: int) -> None:
+        """Widen the open chunk's message time span to ``start_ns .. end_ns``."""
+        self._chunk_start_ns = min(self._chunk_start_ns, start_ns)
+        self._chunk_end_ns = max(self._chunk_end_ns, end_ns)
+
+    @property
     def chunk_size(self) -> int:
         """Uncompressed bytes of the open chunk."""
-        return self._chunk_size
+        return len(self._chunk)
 
     def add_schema(self, name: str, encoding: str, data: bytes) -> int:
         """Register a schema; returns its id (from 1; 0 means "no schema" in a channel)."""
@@ -195,8 +212,7 @@ class McapWriter:
         body = _U16.pack(schema_id) + _string(name) + _string(encoding)
         record = _record(_OP_SCHEMA, body + _U32.pack(len(data)) + data)
         self._schemas.append(record)
-        self._chunk.append(record)
-        self._chunk_size += len(record)
+        self._chunk += record
         return schema_id
 
     def add_channel(
@@ -211,10 +227,9 @@ class McapWriter:
         body = _U16.pack(channel_id) + _U16.pack(schema_id) + _string(topic)
         record = _record(_OP_CHANNEL, body + _string(message_encoding) + _string_map(metadata))
         self._channels.append(record)
-        self._channel_ids.add(channel_id)
+        self._entries[channel_id] = []
         self._topic_ids[topic] = channel_id
-        self._chunk.append(record)
-        self._chunk_size += len(record)
+        self._chunk += record
         return channel_id
 
     def add_message(
@@ -225,65 +240,16 @@ class McapWriter:
         sequence: int,
         data: bytes | bytearray | memoryview,
     ) -> None:
-        """Append a message to the open chunk (times in ns, unsigned). ``data`` is kept until
-        the chunk is handed over: it must not change until then."""
-        if channel_id not in self._channel_ids:
-            raise ValueError(f"message on unregistered channel {channel_id}")
-        entries = self._chunk_index.get(channel_id)
+        """Append a message to the open chunk (times in ns, unsigned)."""
+        entries = self._entries.get(channel_id)
         if entries is None:
-            entries = self._chunk_index[channel_id] = []
-        entries += (log_time, self._chunk_size)
-        self._chunk += (
-            _MESSAGE.pack(
-                _OP_MESSAGE,
-                _MESSAGE_FIXED + len(data),
-                channel_id,
-                sequence,
-                log_time,
-                publish_time,
-            ),
-            data,
+            raise ValueError(f"message on unregistered channel {channel_id}")
+        entries += (log_time, len(self._chunk))
+        self._chunk += _MESSAGE.pack(
+            _OP_MESSAGE, _MESSAGE_FIXED + len(data), channel_id, sequence, log_time, publish_time
         )
-        self._chunk_size += _MESSAGE.size + len(data)
-        self._chunk_start_ns = min(self._chunk_start_ns, log_time)
-        self._chunk_end_ns = max(self._chunk_end_ns, log_time)
-
-    def add_group(
-        self,
-        log_time: int,
-        sequence: int,
-        messages: Iterable[tuple[str, bytes | bytearray | memoryview, int]],
-    ) -> None:
-        """Append messages sharing ``log_time`` and ``sequence`` to the open chunk, given as
-        ``(topic, data, publish_time)`` (topics registered with :meth:`add_channel`).
-
-        :meth:`add_message` in one loop, for the per-tick path. A publish time below 0 is
-        written as 0 (MCAP times are unsigned).
-        """
-        chunk, index, ids, pack = self._chunk, self._chunk_index, self._topic_ids, _MESSAGE.pack
-        size = self._chunk_size
-        for topic, data, publish_time in messages:
-            channel_id = ids[topic]
-            entries = index.get(channel_id)
-            if entries is None:
-                entries = index[channel_id] = []
-            entries += (log_time, size)
-            length = len(data)
-            chunk += (
-                pack(
-                    _OP_MESSAGE,
-                    _MESSAGE_FIXED + length,
-                    channel_id,
-                    sequence,
-                    log_time,
-                    publish_time if publish_time > 0 else 0,
-                ),
-                data,
-            )
-            size += _MESSAGE.size + length
-        self._chunk_size = size
-        self._chunk_start_ns = min(self._chunk_start_ns, log_time)
-        self._chunk_end_ns = max(self._chunk_end_ns, log_time)
+        self._chunk += data
+        self.note_times(log_time, log_time)
 
     def end_chunk(self) -> None:
         """Hand the open chunk (if it holds anything) to the child and open a new one.
@@ -295,34 +261,39 @@ class McapWriter:
             raise self._error
         if self._report is not None:
             raise LogError("the log's writer process has been stopped")
-        if not self._chunk:
+        chunk = self._chunk
+        if not chunk:
             return
-        chunk, index = self._chunk, self._chunk_index
-        if not index:  # schema and channel records only: they need no chunk
-            self._send(sink.RAW, chunk)
-            self._sent.append(None)
-            self._new_chunk()
-            return
-        start, end = self._chunk_start_ns, self._chunk_end_ns
-        counts = self._counts
+        # One MessageIndex per channel with messages in the chunk, by channel id.
         indexes = bytearray()
         offsets: list[int] = []
-        for channel_id, entries in index.items():
-            n = len(entries) // 2
-            counts[channel_id] = counts.get(channel_id, 0) + n
-            self._message_count += n
+        count = 0
+        for channel_id, entries in self._entries.items():
+            if not entries:
+                continue
+            n = len(entries) >> 1
+            count += n
+            self._counts[channel_id] = self._counts.get(channel_id, 0) + n
             offsets += (channel_id, len(indexes))
             indexes += _MESSAGE_INDEX_HEAD.pack(
                 _OP_MESSAGE_INDEX, 2 + 4 + 16 * n, channel_id, 16 * n
             )
-            entries_bytes = array.array("Q", entries)
+            pairs = array.array("Q", entries)
             if _BIG_ENDIAN:
-                entries_bytes.byteswap()
-            indexes += entries_bytes.tobytes()
+                pairs.byteswap()
+            indexes += pairs
+            entries.clear()
+        if not count:  # schema and channel records only: they need no chunk
+            self._send(sink.RAW, [chunk])
+            self._sent.append(None)
+            self._new_chunk()
+            return
+        start, end = self._chunk_start_ns, self._chunk_end_ns
+        self._message_count += count
         self._start_ns = min(self._start_ns, start)
         self._end_ns = max(self._end_ns, end)
-        size = self._chunk_size
-        self._send(sink.CHUNK, [sink.CHUNK_HEAD.pack(start, end, size), *chunk, indexes])
+        size = len(chunk)
+        self._send(sink.CHUNK, [sink.CHUNK_HEAD.pack(start, end, size), chunk, indexes])
         self._sent.append((start, end, size, len(indexes), offsets))
         self._new_chunk()
 
@@ -363,12 +334,12 @@ class McapWriter:
             self._error = LogError(f"the log's writer process failed: {why}")
         return self._error
 
-    def _send(self, kind: int, parts: list[bytes | bytearray | memoryview]) -> None:
-        length = sum(len(part) for part in parts)
-        # One copy and one write: measured faster than gathering hundreds of small parts.
-        data = b"".join([sink.COMMAND.pack(kind, length), *parts])
+    def _send(self, kind: int, parts: list[bytes | bytearray]) -> None:
+        length = 0
+        for part in parts:
+            length += len(part)
         try:
-            sink.write_all(self._pipe, [data])
+            sink.write_all(self._pipe, [sink.COMMAND.pack(kind, length), *parts])
         except BrokenPipeError as err:
             raise self._failure() from err
 

@@ -42,14 +42,14 @@ from collections.abc import Mapping
 from enum import StrEnum
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Final
+from typing import IO, Final, NoReturn
 
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 
 from pico_replay import __version__
 from pico_replay.errors import OutputExistsError
 from pico_replay.log import schema
-from pico_replay.log.codec import check_debug_shapes, encode_messages
+from pico_replay.log.codec import Channel, TickPacker, check_debug_shapes
 from pico_replay.log.mcap_writer import McapWriter
 from pico_replay.log.metadata import (
     OUTCOME_RECORD,
@@ -59,6 +59,7 @@ from pico_replay.log.metadata import (
     outcome_to_record,
 )
 from pico_replay.run.records import Outcome, SimEvent, TickRecord
+from pico_stack.frames import Tick
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
@@ -149,10 +150,10 @@ class LogWriter:
             self._file.close()
             raise
         self._schemas: dict[str, int] = {}
-        self._topics: set[str] = set()
-        self._last_index: int | None = None
+        self._packer = TickPacker(self._add_channel)
+        self._last_index = -1  # of the last tick written (none yet: -1, and ticks start at 0)
         self._first_ns: int | None = None
-        self._last_ns: int | None = None
+        self._last_ns = -1
         self._flushed_ns: int | None = None
         self._pending: list[TickRecord] = []  # written, not yet encoded (see _encode_pending)
         self._events: list[SimEvent] = []
@@ -161,7 +162,7 @@ class LogWriter:
         self.outcome: Outcome | None = None
         self._closed = False
 
-    def _add_channel(self, topic: str) -> None:
+    def _add_channel(self, topic: str) -> Channel:
         """Register the channel of ``topic`` (and its schema) on first use."""
         msgtype = schema.TOPIC_TYPES[topic]
         schema_id = self._schemas.get(msgtype)
@@ -170,10 +171,10 @@ class LogWriter:
                 msgtype, SchemaEncoding.ROS2, schema.msgdef(msgtype).encode()
             )
             self._schemas[msgtype] = schema_id
-        self._writer.add_channel(
+        channel_id = self._writer.add_channel(
             topic, MessageEncoding.CDR, schema_id, {"offered_qos_profiles": ""}
         )
-        self._topics.add(topic)
+        return channel_id, self._writer.entries(channel_id)
 
     def write_tick(self, record: TickRecord) -> None:
         """Append one tick (its inputs, command, trace, ground truth and events).
@@ -184,19 +185,16 @@ class LogWriter:
         if self._closed:
             raise ValueError(f"{self.path}: write_tick after close")
         tick = record.tick
-        t_ns = tick.t_ns
-        if self._last_index is not None and tick.index <= self._last_index:
-            raise ValueError(f"tick index {tick.index} does not follow {self._last_index}")
-        if t_ns < 0:
-            raise ValueError(f"tick {tick.index} at {t_ns} ns: MCAP times are unsigned")
-        if self._last_ns is not None and t_ns <= self._last_ns:
-            raise ValueError(f"tick {tick.index} at {t_ns} ns is not after {self._last_ns} ns")
-        if record.trace.debug is not None:
-            check_debug_shapes(record.trace.debug)
+        index, t_ns = tick.index, tick.t_ns
+        if t_ns <= self._last_ns or index <= self._last_index:
+            self._out_of_order(tick)
+        debug = record.trace.debug
+        if debug is not None:
+            check_debug_shapes(debug)
         self._pending.append(record)
         if record.events:
             self._events.extend(record.events)
-        self._last_index, self._last_ns = tick.index, t_ns
+        self._last_index, self._last_ns = index, t_ns
         if self._flushed_ns is None:
             self._first_ns = self._flushed_ns = t_ns
         self.tick_count += 1
@@ -204,6 +202,15 @@ class LogWriter:
         # rule made there: then this fires early, never late, and the time rule stays exact.
         if t_ns - self._flushed_ns >= self._flush_interval_ns or len(self._pending) >= _BATCH_TICKS:
             self._encode_pending()
+
+    def _out_of_order(self, tick: Tick) -> NoReturn:
+        if self.tick_count and tick.index <= self._last_index:
+            raise ValueError(f"tick index {tick.index} does not follow {self._last_index}")
+        if tick.t_ns < 0:
+            raise ValueError(f"tick {tick.index} at {tick.t_ns} ns: MCAP times are unsigned")
+        if self.tick_count:
+            raise ValueError(f"tick {tick.index} at {tick.t_ns} ns is not after {self._last_ns} ns")
+        raise ValueError(f"tick index {tick.index}: ticks are numbered from 0")
 
     def _encode_pending(self) -> None:
         """Encode and add the pending ticks, cutting chunks as if each had been added at once.
@@ -214,21 +221,24 @@ class LogWriter:
         its size goes to the file up to a batch later.
         """
         pending, self._pending = self._pending, []
-        writer = self._writer
-        add, known = writer.add_group, self._topics
+        writer, pack = self._writer, self._packer.pack
         chunk_size, interval = self._chunk_size, self._flush_interval_ns
         flushed_ns = self._flushed_ns
         assert flushed_ns is not None
+        chunk = writer.chunk
+        first_ns = None  # of the first tick packed into the open chunk
+        t_ns = 0
         for record in pending:
             t_ns = record.tick.t_ns
-            messages = encode_messages(record)
-            for topic, _, _ in messages:
-                if topic not in known:
-                    self._add_channel(topic)
-            add(t_ns, record.tick.index, messages)  # negative publish times (stamps) become 0
-            if writer.chunk_size >= chunk_size or t_ns - flushed_ns >= interval:
+            if first_ns is None:
+                first_ns = t_ns
+            pack(record, t_ns, chunk)
+            if len(chunk) >= chunk_size or t_ns - flushed_ns >= interval:
+                writer.note_times(first_ns, t_ns)
                 writer.end_chunk()
-                flushed_ns = t_ns
+                chunk, first_ns, flushed_ns = writer.chunk, None, t_ns
+        if first_ns is not None:
+            writer.note_times(first_ns, t_ns)
         self._flushed_ns = flushed_ns
 
     def close(self, outcome: Outcome | None = None, *, interrupted: bool = False) -> Path:
@@ -257,7 +267,6 @@ class LogWriter:
             self._writer.end_chunk()
             if outcome is None and self.metadata.source.value == "sim" and self.tick_count:
                 assert self._first_ns is not None
-                assert self._last_ns is not None
                 outcome = derive_outcome(
                     self._events, self.metadata.mission, self._first_ns, self._last_ns
                 )
