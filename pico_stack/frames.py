@@ -11,11 +11,14 @@ read-only.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "DEBUG_SHAPES",
     "Command",
     "DebugGeometry",
     "FsmStatus",
@@ -158,6 +161,19 @@ def _empty(shape: tuple[int, ...]) -> FloatArray:
     return readonly(np.zeros(shape), np.float64)
 
 
+#: The shape of each DebugGeometry array after its first axis, in field order.
+DEBUG_SHAPES: Final = MappingProxyType(
+    {
+        "segments_in_robot": (2, 2),
+        "corners_in_robot": (2,),
+        "corner_convex": (),
+        "gaps_in_robot": (2, 2),
+        "setpoint_in_robot": (),
+        "particles_in_map": (3,),
+    }
+)
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class DebugGeometry:
     """Optional geometry a stack exposes for plots, in the robot frame unless named otherwise.
@@ -175,10 +191,14 @@ class DebugGeometry:
     particles_in_map: FloatArray = field(default_factory=lambda: _empty((0, 3)))
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
+        for name, trailing in DEBUG_SHAPES.items():
             value = getattr(self, name)
             if value.flags.writeable or value.dtype != np.float64:
-                object.__setattr__(self, name, readonly(value, np.float64))
+                value = readonly(value, np.float64)
+                object.__setattr__(self, name, value)
+            if value.shape[1:] != trailing or not value.ndim:
+                want = "(n, " + ", ".join(map(str, trailing)) + ")" if trailing else "(n,)"
+                raise ValueError(f"DebugGeometry.{name} has shape {value.shape}, expected {want}")
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, DebugGeometry):

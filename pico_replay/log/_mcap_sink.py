@@ -58,6 +58,22 @@ def write_all(fd: int, parts: Sequence[Buffer]) -> None:
                 rest = rest[os.write(fd, rest) :]
 
 
+#: Bytes after which the sink asks the kernel to start writing the file back to the disk.
+_WRITEBACK_BYTES: Final = 4 << 20
+
+
+def _start_writeback(fd: int, offset: int, length: int) -> None:
+    """Start writing back ``length`` bytes from ``offset`` without waiting for them.
+
+    ``POSIX_FADV_DONTNEED`` makes Linux queue the dirty pages for writeback and return (the pages
+    stay cached until they are clean), so the fsync at the end of a long recording has only the
+    last few megabytes left to wait for. Elsewhere this does nothing.
+    """
+    advise = getattr(os, "posix_fadvise", None)
+    if advise is not None:
+        advise(fd, offset, length, os.POSIX_FADV_DONTNEED)
+
+
 def _compressor(compression: str) -> Callable[[memoryview], Buffer]:
     if compression == "zstd":
         import zstandard  # (only the compression in use is imported)
@@ -86,6 +102,7 @@ def run(fd: int, compression: str, commands: BinaryIO, report: BinaryIO) -> None
     name = compression.encode()
     compression_field = _U32.pack(len(name)) + name
     position = os.lseek(fd, 0, os.SEEK_CUR)
+    flushed = position  # written back to the disk, or on its way there
     offsets = bytearray()
     while (head := _read(commands, COMMAND.size)) is not None:
         kind, length = COMMAND.unpack(head)
@@ -113,6 +130,9 @@ def run(fd: int, compression: str, commands: BinaryIO, report: BinaryIO) -> None
             position += chunk_length + len(indexes)
         else:
             raise ValueError(f"unknown command {kind}")
+        if position - flushed >= _WRITEBACK_BYTES:
+            _start_writeback(fd, flushed, position - flushed)
+            flushed = position
     try:
         report.write(offsets)
         report.flush()

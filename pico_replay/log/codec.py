@@ -28,6 +28,7 @@ from pico_replay.errors import LogError
 from pico_replay.log import schema
 from pico_replay.run.records import EventKind, SimEvent, TickRecord
 from pico_stack.frames import (
+    DEBUG_SHAPES,
     Command,
     DebugGeometry,
     FsmStatus,
@@ -42,7 +43,6 @@ from pico_stack.geometry import Pose2
 
 __all__ = [
     "EncodedMessage",
-    "check_debug_shapes",
     "decode_group",
     "encode_messages",
     "encode_record",
@@ -54,14 +54,7 @@ __all__ = [
 _NS_PER_S: Final = 1_000_000_000
 
 #: (attribute, trailing shape) of each DebugGeometry array, in message order.
-_DEBUG_FIELDS: Final = (
-    ("segments_in_robot", (2, 2)),
-    ("corners_in_robot", (2,)),
-    ("corner_convex", ()),
-    ("gaps_in_robot", (2, 2)),
-    ("setpoint_in_robot", ()),
-    ("particles_in_map", (3,)),
-)
+_DEBUG_FIELDS: Final = tuple(DEBUG_SHAPES.items())
 
 
 class EncodedMessage(NamedTuple):
@@ -150,39 +143,12 @@ def _serialize(msg: Any, msgtype: str) -> memoryview:
     return data
 
 
-def _check_shape(name: str, array: NDArray[np.float64], trailing: tuple[int, ...]) -> None:
-    if array.ndim != 1 + len(trailing) or array.shape[1:] != trailing:
-        want = "(n, " + ", ".join(map(str, trailing)) + ")" if trailing else "(n,)"
-        raise ValueError(f"DebugGeometry.{name} has shape {array.shape}, expected {want}")
-
-
-def check_debug_shapes(debug: DebugGeometry) -> None:
-    """Raise ``ValueError`` if an array of ``debug`` does not have its documented shape."""
-    # The writer checks every tick: the documented shapes spelled out first (_DEBUG_FIELDS).
-    if (
-        debug.segments_in_robot.shape[1:] == (2, 2)
-        and debug.corners_in_robot.shape[1:] == (2,)
-        and debug.corner_convex.ndim == 1
-        and debug.gaps_in_robot.shape[1:] == (2, 2)
-        and debug.setpoint_in_robot.ndim == 1
-        and debug.particles_in_map.shape[1:] == (3,)
-    ):
-        return
-    for name, trailing in _DEBUG_FIELDS:
-        array: NDArray[np.float64] = getattr(debug, name)
-        if array.shape[1:] != trailing or not array.ndim:
-            _check_shape(name, array, trailing)
-
-
 def encode_record(record: TickRecord) -> list[EncodedMessage]:
     """Serialize one tick into its message group, in the order of :data:`schema.TOPIC_TYPES`.
 
     Every message is packed directly (see "packing" below), byte for byte what the
-    rosbags serializer writes. Raises ``ValueError`` if debug arrays do not have their documented
-    shapes (they would not come back as they went in).
+    rosbags serializer writes.
     """
-    if record.trace.debug is not None:
-        check_debug_shapes(record.trace.debug)
     return [EncodedMessage(*message) for message in encode_messages(record)]
 
 
@@ -463,64 +429,64 @@ _F8: Final = np.dtype("<f8")
 _I4: Final = np.dtype("<i4")
 
 
-def _message(body: str) -> struct.Struct:
-    """The packer of a Message record whose CDR body has the format ``body`` (no byte order)."""
-    return struct.Struct(_HEAD + body)
-
-
-def _header_format(frame: str, next_align: int) -> tuple[str, bytes]:
-    """Struct format (no byte-order prefix) of the encapsulation header and a std_msgs/Header
-    with the given ``frame_id``, padded so that the next field is aligned to ``next_align``;
-    and the frame's bytes (NUL included), which ``pack`` takes after ``sec, nanosec, length``.
-
-    Offsets count from the end of the 4-byte encapsulation header: stamp at 0, frame length at 8,
-    frame text at 12.
-    """
+def _frame_field(frame: str, next_align: int) -> bytes:
+    """The ``frame_id`` of a std_msgs/Header (u32 length, UTF-8 and NUL), padded so that the next
+    field is aligned to ``next_align``: the constant part of a header after its stamp, which
+    ends at offset 8 of the CDR body."""
     text = frame.encode("utf-8") + b"\x00"
-    pad = -(12 + len(text)) % next_align
-    return f"4siII{len(text)}s{pad}x", text
+    return _U32.pack(len(text)) + text + bytes(-(12 + len(text)) % next_align)
 
 
-def _stamped(frame: str, next_align: int, body: str) -> tuple[struct.Struct, bytes, int]:
-    """A message packer with a std_msgs/Header in ``frame``, the frame's bytes, and the record
-    length of the message (without what follows the packed part)."""
-    head, text = _header_format(frame, next_align)
-    packer = _message(head + body)
-    return packer, text, packer.size - 9
+#: The start of a Message record of constant length: opcode, record length, channel id. Packed
+#: once per channel (``_PREFIX.size`` = 11 bytes, the ``11s`` of the packers below).
+_PREFIX: Final = struct.Struct("<BQH")
+#: What follows the channel id in a message stamped with the tick (packed once per tick):
+#: sequence, log time, publish time (= log time), the CDR encapsulation header and the stamp of
+#: a std_msgs/Header or of the message itself. Its first 24 bytes end with the CDR header.
+_HEAD_STAMP: Final = struct.Struct("<IQQ4siI")
+_HEAD_CDR: Final = 24
+#: A stamped message whose body is appended after this: opcode, length, channel, head and stamp.
+_STAMPED: Final = struct.Struct("<BQH32s")
+_STAMPED_LENGTH: Final = _STAMPED.size - 9
+#: A message whose body is appended after this: opcode, length, channel, sequence, log and
+#: publish time.
+_BARE: Final = struct.Struct(_HEAD)
 
+# In the packers, zero floats (z, the x and y of a planar quaternion, zero covariances, unused
+# scan times) are padding: IEEE-754 +0.0 is all zero bytes.
 
-#: Head, CDR header and stamp: how FsmState, LinkCosts, DebugGeometry and SimEvent begin.
-_STAMP: Final = _message("4siI")
-_STAMP_LENGTH: Final = _STAMP.size - 9
-#: The head alone, for a body packed elsewhere.
-_BARE: Final = _message("")
-#: pico_msgs/Tick: index, stamp, has_laser, laser stamp, four float64 of the scan, has_odom, odom
-#: stamp, odometry pose (3 float64), pose yaw, ground-truth yaw (the layout of ``_TICK``).
-_M_TICK: Final = _message("4s" + _TICK.format[1:])
+#: pico_msgs/Tick after the prefix and the head up to the CDR header (the layout of ``_TICK``).
+_M_TICK: Final = struct.Struct("<11s24s" + _TICK.format[1:])
 _TICK_LENGTH: Final = _M_TICK.size - 9
-_M_TWIST: Final = _message("4s6d")
+#: geometry_msgs/Twist: linear x, y, (z, angular x, y), angular z.
+_M_TWIST: Final = struct.Struct("<11s24s2d24xd")
 _TWIST_LENGTH: Final = _M_TWIST.size - 9
-# sensor_msgs/LaserScan in LASER_FRAME: 7 float32 (angles, times, range limits), ranges' count;
-# the ranges follow, then an empty intensities sequence.
-_M_SCAN, _SCAN_FRAME, _SCAN_LENGTH = _stamped(schema.LASER_FRAME, 4, "7fI")
-# nav_msgs/Odometry in ODOM_FRAME, empty child_frame_id, pose (7 float64), then zero pose
-# covariance, twist and twist covariance (36 + 6 + 36 float64).
-_M_ODOMETRY, _ODOM_FRAME, _ODOMETRY_LENGTH = _stamped(
-    schema.ODOM_FRAME, 4, f"I1s3x7d{(36 + 6 + 36) * 8}x"
-)
-# geometry_msgs/PoseStamped in "map": pose (7 float64).
-_M_POSE_STAMPED, _MAP_FRAME, _POSE_STAMPED_LENGTH = _stamped("map", 8, "7d")
-#: The body of a PoseWithCovarianceStamped: pose (7 float64) and the covariance with only its
-#: entries 0 (xx), 7 (yy) and 35 (yaw-yaw) set.
-_POSE_WC_BODY: Final = "7dd48xd216xd"
+#: sensor_msgs/LaserScan in LASER_FRAME, with its own stamp as publish time: angle min, max and
+#: increment, (time increment, scan time), range min and max, the ranges' count; the ranges
+#: follow, then an empty intensities sequence.
+_SCAN_FRAME: Final = _frame_field(schema.LASER_FRAME, 4)
+_M_SCAN: Final = struct.Struct(f"{_HEAD}4siI{len(_SCAN_FRAME)}s3f8x2fI")
+_SCAN_LENGTH: Final = _M_SCAN.size - 9
+#: nav_msgs/Odometry in ODOM_FRAME with its own stamp as publish time, an empty child_frame_id
+#: (as in 2020), the planar pose (x, y, quaternion z, w), then zero covariance, twist and twist
+#: covariance (36 + 6 + 36 float64).
+_ODOM_FRAME: Final = _frame_field(schema.ODOM_FRAME, 4) + _U32.pack(1) + bytes(4)
+_M_ODOMETRY: Final = struct.Struct(f"<11sIQQ4siI{len(_ODOM_FRAME)}s2d24x2d{(36 + 6 + 36) * 8}x")
+_ODOMETRY_LENGTH: Final = _M_ODOMETRY.size - 9
+#: geometry_msgs/PoseStamped in "map": the planar pose.
+_MAP_FRAME: Final = _frame_field("map", 8)
+_M_POSE_STAMPED: Final = struct.Struct(f"<11s32s{len(_MAP_FRAME)}s2d24x2d")
+_POSE_STAMPED_LENGTH: Final = _M_POSE_STAMPED.size - 9
 #: std_msgs/msg/Empty: the one placeholder byte ROS 2 gives an empty struct, padded.
 _EMPTY_MSG: Final = b"\x00\x01\x00\x00\x00"
 
 
 @functools.lru_cache(maxsize=64)
-def _pose_wc(frame: str) -> tuple[struct.Struct, bytes, int]:
-    """The packer of a PoseWithCovarianceStamped in ``frame`` (frames repeat: cached)."""
-    return _stamped(frame, 8, _POSE_WC_BODY)
+def _pose_wc(frame: str) -> tuple[struct.Struct, bytes]:
+    """The packer of a PoseWithCovarianceStamped in ``frame`` and the frame's field: the planar
+    pose, then the covariance with only its entries 0 (xx), 7 (yy) and 35 (yaw-yaw) set."""
+    field = _frame_field(frame, 8)
+    return struct.Struct(f"<11s32s{len(field)}s2d24x2dd48xd216xd"), field
 
 
 def _cdr_string(text: str, offset: int) -> tuple[bytes, int]:
@@ -567,34 +533,53 @@ def _links_body(buf: bytearray, links: LinkCosts) -> None:
     _sequence(buf, offset, np.asarray(links.path, dtype=_I4), _I4)
 
 
-def _debug_body(buf: bytearray, debug: DebugGeometry) -> None:
-    """Append a pico_msgs/DebugGeometry after its stamp (shapes checked by the caller)."""
-    # Six float64 sequences, most of them short: _sequence unrolled, one join per message.
-    parts: list[Any] = []  # bytes and float64 arrays, joined through the buffer protocol
+def _debug_counts(sizes: tuple[int, ...]) -> tuple[bytes, ...]:
+    """The count (and the padding after it) of each float64 sequence of a DebugGeometry with
+    the given element counts: the bytes between its arrays."""
+    heads = []
     aligned_8 = True  # the next count starts at a multiple of 8 (relative); else at 4 mod 8
-    array: NDArray[np.float64]
-    for array in (  # the order of _DEBUG_FIELDS
+    for n in sizes:
+        if n:
+            heads.append(_U32_PAD4.pack(n) if aligned_8 else _U32.pack(n))
+            aligned_8 = True
+        else:
+            heads.append(_ZERO_U32)
+            aligned_8 = not aligned_8
+    return tuple(heads)
+
+
+#: :func:`_debug_counts` by element counts (they repeat from tick to tick); emptied when full.
+_DEBUG_COUNTS: dict[tuple[int, ...], tuple[bytes, ...]] = {}
+
+
+def _debug_body(buf: bytearray, debug: DebugGeometry) -> None:
+    """Append a pico_msgs/DebugGeometry after its stamp (DebugGeometry checks the shapes)."""
+    # The order of _DEBUG_FIELDS, spelled out: this runs every tick.
+    arrays = (
         debug.segments_in_robot,
         debug.corners_in_robot,
         debug.corner_convex,
         debug.gaps_in_robot,
         debug.setpoint_in_robot,
         debug.particles_in_map,
+    )
+    seg, cor, cvx, gap, sp, par = arrays
+    sizes = (seg.size, cor.size, cvx.size, gap.size, sp.size, par.size)
+    heads = _DEBUG_COUNTS.get(sizes)
+    if heads is None:
+        if len(_DEBUG_COUNTS) >= 4096:
+            _DEBUG_COUNTS.clear()
+        heads = _DEBUG_COUNTS[sizes] = _debug_counts(sizes)
+    h0, h1, h2, h3, h4, h5 = heads
+    if seg.dtype is cor.dtype is cvx.dtype is gap.dtype is sp.dtype is par.dtype is _F8 or all(
+        array.dtype == _F8 for array in arrays
     ):
-        n = array.size
-        if n:
-            parts += (
-                _U32_PAD4.pack(n) if aligned_8 else _U32.pack(n),
-                array if array.dtype is _F8 else _f8(array),
-            )
-            aligned_8 = True
-        else:
-            parts.append(_ZERO_U32)
-            aligned_8 = not aligned_8
-    try:
-        buf += b"".join(parts)
-    except BufferError:  # an array that is not C-contiguous
-        buf += b"".join(_f8(part) if isinstance(part, np.ndarray) else part for part in parts)
+        try:  # the arrays joined through the buffer protocol, as they are
+            buf += b"".join((h0, seg, h1, cor, h2, cvx, h3, gap, h4, sp, h5, par))  # type: ignore[arg-type]
+            return
+        except TypeError:  # an array that is not C-contiguous
+            pass
+    buf += b"".join(part for pair in zip(heads, map(_f8, arrays), strict=True) for part in pair)
 
 
 def _f8(array: NDArray[Any]) -> bytes:
@@ -643,6 +628,16 @@ _TOPICS: Final = tuple(schema.TOPIC_TYPES)
 #: A channel as a packer uses it: its id and its message index in the open chunk (flat
 #: ``log time, offset`` pairs), a list the packer keeps.
 Channel = tuple[int, list[int]]
+#: A channel slot of a packer: id, message index, and the prefix of its messages when their
+#: length is constant (else empty).
+_Slot = tuple[int, list[int], bytes]
+#: Record length of each topic's messages when constant (the others have none).
+_FIXED_LENGTH: Final = {
+    _S_TICK: _TICK_LENGTH,
+    _S_ODOM: _ODOMETRY_LENGTH,
+    _S_CMD_VEL: _TWIST_LENGTH,
+    _S_GROUND_TRUTH: _POSE_STAMPED_LENGTH,
+}
 
 
 class TickPacker:
@@ -655,27 +650,42 @@ class TickPacker:
 
     def __init__(self, channel: Callable[[str], Channel]) -> None:
         self._channel = channel
-        self._slots: list[Channel | None] = [None] * len(_TOPICS)
+        self._slots: list[_Slot | None] = [None] * len(_TOPICS)
+        #: pose frame -> packer, frame field and prefix of /stack/pose messages in it
+        self._poses: dict[str, tuple[struct.Struct, bytes, bytes]] = {}
 
-    def _new(self, slot: int) -> Channel:
-        channel = self._slots[slot] = self._channel(_TOPICS[slot])
-        return channel
+    def _new(self, slot: int) -> _Slot:
+        channel_id, entries = self._channel(_TOPICS[slot])
+        length = _FIXED_LENGTH.get(slot)
+        prefix = b"" if length is None else _PREFIX.pack(_OP_MESSAGE, length, channel_id)
+        new = self._slots[slot] = (channel_id, entries, prefix)
+        return new
+
+    def _pose(self, frame: str) -> tuple[struct.Struct, bytes, bytes]:
+        channel_id = (self._slots[_S_POSE] or self._new(_S_POSE))[0]
+        packer, field = _pose_wc(frame)
+        pose = self._poses[frame] = (
+            packer,
+            field,
+            _PREFIX.pack(_OP_MESSAGE, packer.size - 9, channel_id),
+        )
+        return pose
 
     def pack(self, record: TickRecord, log_time: int, chunk: bytearray) -> None:
         """Append the messages of ``record`` to ``chunk``, in the order of
         :data:`schema.TOPIC_TYPES`, and each one's ``log time, offset`` to its channel's index.
 
         Every message gets ``log_time`` and ``sequence = tick.index``; sensor messages and events
-        keep their own stamp as publish time, clamped at 0 (MCAP times are unsigned). The debug
-        arrays must have been checked with :func:`check_debug_shapes`.
+        keep their own stamp as publish time, clamped at 0 (MCAP times are unsigned).
         """
         slots = self._slots
         tick, command, trace = record.tick, record.command, record.trace
         sequence, t_ns = tick.index, tick.t_ns
         sec, nanosec = divmod(t_ns, _NS_PER_S)
+        head_stamp = _HEAD_STAMP.pack(sequence, log_time, log_time, _CDR_HEAD, sec, nanosec)
         laser, odom, pose, gt = tick.laser, tick.odom, trace.pose, record.ground_truth
 
-        channel, entries = slots[_S_TICK] or self._new(_S_TICK)
+        _, entries, prefix = slots[_S_TICK] or self._new(_S_TICK)
         entries += (log_time, len(chunk))
         if laser is None:
             lsec = lnsec = 0
@@ -691,13 +701,8 @@ class TickPacker:
             osec, onsec = divmod(odom.t_ns, _NS_PER_S)
             odom_x, odom_y, odom_a = odom.x, odom.y, odom.a
         chunk += _M_TICK.pack(
-            _OP_MESSAGE,
-            _TICK_LENGTH,
-            channel,
-            sequence,
-            log_time,
-            log_time,
-            _CDR_HEAD,
+            prefix,
+            head_stamp[:_HEAD_CDR],
             sequence,
             sec,
             nanosec,
@@ -718,11 +723,11 @@ class TickPacker:
             gt.a if gt is not None else 0.0,
         )
         if laser is not None:
-            channel, entries = slots[_S_LASER] or self._new(_S_LASER)
+            channel, entries, _ = slots[_S_LASER] or self._new(_S_LASER)
             entries += (log_time, len(chunk))
             ranges = laser.ranges
-            if ranges.dtype is not _F4 or not ranges.flags.c_contiguous:
-                ranges = np.ascontiguousarray(ranges, dtype=_F4)
+            if ranges.dtype is not _F4 and ranges.dtype != _F4:
+                ranges = ranges.astype(_F4)
             n = ranges.size
             chunk += _M_SCAN.pack(
                 _OP_MESSAGE,
@@ -734,90 +739,56 @@ class TickPacker:
                 _CDR_HEAD,
                 lsec,
                 lnsec,
-                len(_SCAN_FRAME),
                 _SCAN_FRAME,
                 angle_min,
                 angle_min + max(n - 1, 0) * increment,  # angle_max
                 increment,
-                0.0,
-                0.0,
                 range_min,
                 range_max,
                 n,
             )
-            chunk += ranges.data
+            try:
+                chunk.extend(ranges)  # through the buffer protocol
+            except TypeError:  # not C-contiguous
+                chunk.extend(np.ascontiguousarray(ranges))
             chunk += _ZERO_U32  # no intensities
         if odom is not None:
-            channel, entries = slots[_S_ODOM] or self._new(_S_ODOM)
+            _, entries, prefix = slots[_S_ODOM] or self._new(_S_ODOM)
             entries += (log_time, len(chunk))
             half = 0.5 * odom_a
             chunk += _M_ODOMETRY.pack(
-                _OP_MESSAGE,
-                _ODOMETRY_LENGTH,
-                channel,
+                prefix,
                 sequence,
                 log_time,
                 odom.t_ns if odom.t_ns > 0 else 0,
                 _CDR_HEAD,
                 osec,
                 onsec,
-                len(_ODOM_FRAME),
                 _ODOM_FRAME,
-                1,  # child_frame_id: "", empty as in 2020
-                b"\x00",
                 odom_x,
                 odom_y,
-                0.0,
-                0.0,
-                0.0,
                 math.sin(half),
                 math.cos(half),
             )
-        channel, entries = slots[_S_CMD_VEL] or self._new(_S_CMD_VEL)
+        _, entries, prefix = slots[_S_CMD_VEL] or self._new(_S_CMD_VEL)
         entries += (log_time, len(chunk))
-        chunk += _M_TWIST.pack(
-            _OP_MESSAGE,
-            _TWIST_LENGTH,
-            channel,
-            sequence,
-            log_time,
-            log_time,
-            _CDR_HEAD,
-            command.vx,
-            command.vy,
-            0.0,
-            0.0,
-            0.0,
-            command.va,
-        )
+        chunk += _M_TWIST.pack(prefix, head_stamp[:_HEAD_CDR], command.vx, command.vy, command.va)
         if command.speak is not None:
             body = _CDR_HEAD + _cdr_string(command.speak, 0)[0]
             self._bytes(_S_SPEAK, sequence, log_time, log_time, body, chunk)
         if command.open_door:
             self._bytes(_S_OPEN_DOOR, sequence, log_time, log_time, _EMPTY_MSG, chunk)
         if pose is not None:
-            channel, entries = slots[_S_POSE] or self._new(_S_POSE)
-            entries += (log_time, len(chunk))
-            packer, frame, length = _pose_wc(pose.frame)
+            packer, field, prefix = self._poses.get(pose.frame) or self._pose(pose.frame)
+            (slots[_S_POSE] or self._new(_S_POSE))[1].extend((log_time, len(chunk)))
             sigma_xy, sigma_a, half = pose.sigma_xy_m, pose.sigma_a_rad, 0.5 * pose.a
             variance_xy = sigma_xy * sigma_xy
             chunk += packer.pack(
-                _OP_MESSAGE,
-                length,
-                channel,
-                sequence,
-                log_time,
-                log_time,
-                _CDR_HEAD,
-                sec,
-                nanosec,
-                len(frame),
-                frame,
+                prefix,
+                head_stamp,
+                field,
                 pose.x,
                 pose.y,
-                0.0,
-                0.0,
-                0.0,
                 math.sin(half),
                 math.cos(half),
                 variance_xy,
@@ -826,59 +797,30 @@ class TickPacker:
             )
         fsm, links, debug = trace.fsm, trace.links, trace.debug
         if fsm is not None:
-            channel, entries = slots[_S_FSM] or self._new(_S_FSM)
+            channel, entries, _ = slots[_S_FSM] or self._new(_S_FSM)
             entries += (log_time, len(chunk))
             body = _fsm_body(fsm.machine, fsm.state, fsm.event)
-            chunk += _STAMP.pack(
-                _OP_MESSAGE,
-                _STAMP_LENGTH + len(body),
-                channel,
-                sequence,
-                log_time,
-                log_time,
-                _CDR_HEAD,
-                sec,
-                nanosec,
-            )
+            chunk += _STAMPED.pack(_OP_MESSAGE, _STAMPED_LENGTH + len(body), channel, head_stamp)
             chunk += body
         if links is not None:
-            start = self._stamp(_S_LINKS, sequence, log_time, log_time, sec, nanosec, chunk)
+            start = self._stamped(_S_LINKS, log_time, head_stamp, chunk)
             _links_body(chunk, links)
             _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
         if debug is not None:
-            start = self._stamp(_S_DEBUG, sequence, log_time, log_time, sec, nanosec, chunk)
+            start = self._stamped(_S_DEBUG, log_time, head_stamp, chunk)
             _debug_body(chunk, debug)
             _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
         if gt is not None:
-            channel, entries = slots[_S_GROUND_TRUTH] or self._new(_S_GROUND_TRUTH)
+            _, entries, prefix = slots[_S_GROUND_TRUTH] or self._new(_S_GROUND_TRUTH)
             entries += (log_time, len(chunk))
             half = 0.5 * gt.a
             chunk += _M_POSE_STAMPED.pack(
-                _OP_MESSAGE,
-                _POSE_STAMPED_LENGTH,
-                channel,
-                sequence,
-                log_time,
-                log_time,
-                _CDR_HEAD,
-                sec,
-                nanosec,
-                len(_MAP_FRAME),
-                _MAP_FRAME,
-                gt.x,
-                gt.y,
-                0.0,
-                0.0,
-                0.0,
-                math.sin(half),
-                math.cos(half),
+                prefix, head_stamp, _MAP_FRAME, gt.x, gt.y, math.sin(half), math.cos(half)
             )
         for event in record.events:
             stamp = event.t_ns
-            esec, ensec = divmod(stamp, _NS_PER_S)
-            start = self._stamp(_S_EVENTS, sequence, log_time, stamp, esec, ensec, chunk)
-            chunk += _event_body(event)
-            _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
+            body = _HEAD_TIME.pack(_CDR_HEAD, *divmod(stamp, _NS_PER_S)) + _event_body(event)
+            self._bytes(_S_EVENTS, sequence, log_time, stamp if stamp > 0 else 0, body, chunk)
 
     def _bytes(
         self,
@@ -890,47 +832,30 @@ class TickPacker:
         chunk: bytearray,
     ) -> None:
         """Append a message whose CDR body is ``body``."""
-        channel, entries = self._slots[slot] or self._new(slot)
+        channel, entries, _ = self._slots[slot] or self._new(slot)
         entries += (log_time, len(chunk))
         chunk += _BARE.pack(
             _OP_MESSAGE, _HEAD_FIXED + len(body), channel, sequence, log_time, publish_time
         )
         chunk += body
 
-    def _stamp(
-        self,
-        slot: int,
-        sequence: int,
-        log_time: int,
-        publish_time: int,
-        sec: int,
-        nanosec: int,
-        chunk: bytearray,
-    ) -> int:
-        """Start a message with the CDR header and a stamp, to be continued by the caller, who
-        sets its record length once it is complete; returns its offset."""
-        channel, entries = self._slots[slot] or self._new(slot)
+    def _stamped(self, slot: int, log_time: int, head_stamp: bytes, chunk: bytearray) -> int:
+        """Start a message stamped with the tick, to be continued by the caller, who sets its
+        record length once it is complete; returns its offset."""
+        channel, entries, _ = self._slots[slot] or self._new(slot)
         start = len(chunk)
         entries += (log_time, start)
-        chunk += _STAMP.pack(
-            _OP_MESSAGE,
-            0,
-            channel,
-            sequence,
-            log_time,
-            publish_time if publish_time > 0 else 0,
-            _CDR_HEAD,
-            sec,
-            nanosec,
-        )
+        chunk += _STAMPED.pack(_OP_MESSAGE, 0, channel, head_stamp)
         return start
+
+
+_HEAD_TIME: Final = struct.Struct("<4siI")
 
 
 def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:
     """:func:`encode_record` as plain ``(topic, data, publish_time)`` tuples.
 
-    The messages :class:`TickPacker` writes, cut out of their records. The debug arrays must have
-    been checked with :func:`check_debug_shapes`.
+    The messages :class:`TickPacker` writes, cut out of their records.
     """
     chunk = bytearray()
     offsets: list[tuple[int, str]] = []

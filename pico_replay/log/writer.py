@@ -49,7 +49,7 @@ from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from pico_replay import __version__
 from pico_replay.errors import OutputExistsError
 from pico_replay.log import schema
-from pico_replay.log.codec import Channel, TickPacker, check_debug_shapes
+from pico_replay.log.codec import Channel, TickPacker
 from pico_replay.log.mcap_writer import McapWriter
 from pico_replay.log.metadata import (
     OUTCOME_RECORD,
@@ -179,8 +179,7 @@ class LogWriter:
     def write_tick(self, record: TickRecord) -> None:
         """Append one tick (its inputs, command, trace, ground truth and events).
 
-        Raises ``ValueError`` for a tick out of order or debug arrays of the wrong shape (see
-        :func:`~pico_replay.log.codec.encode_record`), before anything of it is written.
+        Raises ``ValueError`` for a tick out of order, before anything of it is written.
         """
         if self._closed:
             raise ValueError(f"{self.path}: write_tick after close")
@@ -188,9 +187,6 @@ class LogWriter:
         index, t_ns = tick.index, tick.t_ns
         if t_ns <= self._last_ns or index <= self._last_index:
             self._out_of_order(tick)
-        debug = record.trace.debug
-        if debug is not None:
-            check_debug_shapes(debug)
         self._pending.append(record)
         if record.events:
             self._events.extend(record.events)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import pickle
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -67,6 +70,43 @@ def test_every_topic_is_decodable_by_rosbags_as_its_declared_type() -> None:
     assert seen == set(schema.TOPIC_TYPES)
 
 
+def _strided(array: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+    """A read-only view of ``array``'s values that is not C-contiguous (frames keeps those)."""
+    view = np.repeat(array, 2, axis=0)[::2]
+    view.flags.writeable = False
+    assert not view.flags.c_contiguous or view.size <= 1
+    return view
+
+
+def test_arrays_of_other_layouts_are_written_as_their_values() -> None:
+    """Strided views and unpickled dtypes take the slow paths of the packer: same bytes."""
+    record = next(synthetic_records(1))
+    laser, debug = record.tick.laser, record.trace.debug
+    assert laser is not None
+    assert debug is not None
+    scans = {
+        "strided ranges": dataclasses.replace(laser, ranges=_strided(laser.ranges)),
+        "unpickled ranges": pickle.loads(pickle.dumps(laser)),
+    }
+    geometries = {
+        "strided segments": dataclasses.replace(
+            debug, segments_in_robot=_strided(debug.segments_in_robot)
+        ),
+        "unpickled geometry": pickle.loads(pickle.dumps(debug)),
+    }
+    changed = [
+        dataclasses.replace(record, tick=dataclasses.replace(record.tick, laser=scan))
+        for scan in scans.values()
+    ]
+    changed += [
+        dataclasses.replace(record, trace=dataclasses.replace(record.trace, debug=geometry))
+        for geometry in geometries.values()
+    ]
+    expected = _bytes(reference_encode(record))  # (rosbags itself refuses strided arrays)
+    for name, variant in zip([*scans, *geometries], changed, strict=True):
+        assert _bytes(encode_record(variant)) == expected, name
+
+
 def test_big_endian_cdr_falls_back_to_rosbags() -> None:
     store = schema.typestore()
     record = next(synthetic_records(1))
@@ -78,17 +118,6 @@ def test_big_endian_cdr_falls_back_to_rosbags() -> None:
     assert big[:2] == b"\x00\x00"
     ranges = codec._decode_ranges(big)
     assert ranges.tobytes() == record.tick.laser.ranges.tobytes()  # type: ignore[union-attr]
-
-
-def test_debug_arrays_of_the_wrong_shape_are_refused() -> None:
-    from pico_stack.frames import DebugGeometry, Trace
-
-    record = next(synthetic_records(1))
-    bad = TickRecord(
-        record.tick, record.command, Trace(debug=DebugGeometry(corners_in_robot=np.zeros(3)))
-    )
-    with pytest.raises(ValueError, match="corners_in_robot"):
-        encode_record(bad)
 
 
 def test_inconsistent_groups_name_the_tick_and_topic() -> None:
