@@ -1,24 +1,30 @@
 """A lean MCAP writer: chunks packed into a ``bytearray`` here, compressed and written by a child.
 
-Why not ``mcap.writer.Writer``: measured on pico logs (eight messages, about 6 kB per 20 Hz tick),
-its ``add_message`` costs about 5 µs per message (a ``Message`` dataclass and a ``RecordBuilder``
-writing field by field, per message), about 40 µs per tick, and it compresses each chunk on the
-caller's thread. With the encoding that was about 0.4 of an escape-stack step, against a budget of
-0.1 (``bench/log.py``). Here a message is one precompiled ``struct`` pack and two ``bytearray``
-appends, and a finished chunk goes down a pipe to a child process (:mod:`._mcap_sink`) that
-compresses it and writes it with its message indexes, on the other core.
+Why not ``mcap.writer.Writer``: measured on pico logs (eight messages, about 6.5 kB per 20 Hz
+tick), its ``add_message`` costs about 5 µs per message (a ``Message`` dataclass and a
+``RecordBuilder`` writing field by field, per message), about 40 µs per tick, and it compresses
+each chunk on the caller's thread. With the encoding that was about 0.4 of an escape-stack step,
+against a budget of 0.1 (``bench/log.py``). Here the caller appends whole Message records to the
+open chunk (:attr:`McapWriter.chunk`; :class:`~pico_replay.log.codec.TickPacker` packs each
+message of a tick, record head included, with one ``struct`` call) and the message index entries
+to a list per channel (:meth:`McapWriter.entries`); a finished chunk goes down a pipe to a child
+process (:mod:`._mcap_sink`) that compresses it and writes it with its message indexes, on the
+other core.
 
 Why a process and not a thread: python-zstandard releases the GIL while it compresses, but the
 thread has to take the GIL back around every call, and each time it does while the recording
 loop runs Python and numpy the loop waits for a thread switch. Measured on a 2-core VM with the
 escape stack, a thread that did nothing but sleep 0.3 ms per chunk slowed the loop by 21 µs per
 tick, more than compressing inline with zstd (15 µs); writing the chunk into a pipe costs about 4
-µs per tick. The child starts in about 40 ms, while the first ticks are written.
+µs per tick (a 130 kB write every second of run; handing it over through shared memory instead
+was measured no faster: copying the chunk costs what the pipe does). The child starts in about 40
+ms, while the first ticks are written.
 
 Format (MCAP, https://mcap.dev/spec; little endian; a string is a u32 byte length and UTF-8, a
 map a u32 byte length and its entries): leading magic and Header; then, in call order, the data
-section: Chunks (holding the Schema and Channel records registered since the previous chunk and
-the Message records), each followed by one MessageIndex record per channel in it, and Metadata and
+section: Chunks (holding the Message records and, ahead of the first message on each, the Schema
+and Channel records registered since the previous chunk), each followed by one MessageIndex record
+per channel in it (by channel id), and Metadata and
 Attachment records between chunks; :meth:`McapWriter.finish` adds DataEnd, the summary section
 (Schema, Channel, Statistics, ChunkIndex, AttachmentIndex and MetadataIndex groups), one
 SummaryOffset per group, the Footer (with the summary CRC) and the trailing magic. Chunk CRCs are
