@@ -72,7 +72,6 @@ _OP_HEADER: Final = 0x01
 _OP_FOOTER: Final = 0x02
 _OP_SCHEMA: Final = 0x03
 _OP_CHANNEL: Final = 0x04
-_OP_MESSAGE: Final = 0x05
 _OP_MESSAGE_INDEX: Final = 0x07
 _OP_CHUNK_INDEX: Final = 0x08
 _OP_ATTACHMENT: Final = 0x09
@@ -84,9 +83,6 @@ _OP_SUMMARY_OFFSET: Final = 0x0E
 _OP_DATA_END: Final = 0x0F
 
 _RECORD: Final = struct.Struct("<BQ")  # opcode, body length
-#: Message record: opcode, length, channel id, sequence, log time, publish time; data follows.
-_MESSAGE: Final = struct.Struct("<BQHIQQ")
-_MESSAGE_FIXED: Final = 2 + 4 + 8 + 8
 #: MessageIndex record up to its entries: opcode, length, channel id, entries' byte length.
 _MESSAGE_INDEX_HEAD: Final = struct.Struct("<BQHI")
 #: Statistics up to its channel counts: messages, schemas, channels, attachments, metadata,
@@ -129,8 +125,9 @@ def _record(opcode: int, body: bytes) -> bytes:
 class McapWriter:
     """Writes one MCAP file to ``stream`` (binary, unbuffered, at its start; not closed here).
 
-    Schemas and channels are registered at any time and go into the open chunk; messages are
-    added to the open chunk until :meth:`end_chunk` hands it to the child process.
+    Schemas and channels are registered at any time and go into the open chunk; the caller
+    appends Message records to :attr:`chunk` (with their :meth:`entries` and
+    :meth:`note_times`) until :meth:`end_chunk` hands it to the child process.
     ``compression`` is ``"zstd"``, ``"lz4"`` or ``""``. Call :meth:`finish` once at the end (or
     :meth:`abandon` to stop without a summary). POSIX only: the child inherits the file
     descriptor (``pass_fds``) and writes with ``os.writev``.
@@ -237,25 +234,6 @@ class McapWriter:
         self._topic_ids[topic] = channel_id
         self._chunk += record
         return channel_id
-
-    def add_message(
-        self,
-        channel_id: int,
-        log_time: int,
-        publish_time: int,
-        sequence: int,
-        data: bytes | bytearray | memoryview,
-    ) -> None:
-        """Append a message to the open chunk (times in ns, unsigned)."""
-        entries = self._entries.get(channel_id)
-        if entries is None:
-            raise ValueError(f"message on unregistered channel {channel_id}")
-        entries += (log_time, len(self._chunk))
-        self._chunk += _MESSAGE.pack(
-            _OP_MESSAGE, _MESSAGE_FIXED + len(data), channel_id, sequence, log_time, publish_time
-        )
-        self._chunk += data
-        self.note_times(log_time, log_time)
 
     def end_chunk(self) -> None:
         """Hand the open chunk (if it holds anything) to the child and open a new one.
