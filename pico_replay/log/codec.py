@@ -445,6 +445,8 @@ _PREFIX: Final = struct.Struct("<BQH")
 #: a std_msgs/Header or of the message itself. Its first 24 bytes end with the CDR header.
 _HEAD_STAMP: Final = struct.Struct("<IQQ4siI")
 _HEAD_CDR: Final = 24
+#: The CDR header and a stamp, how a pico_msgs/SimEvent begins.
+_HEAD_TIME: Final = struct.Struct("<4siI")
 #: A stamped message whose body is appended after this: opcode, length, channel, head and stamp.
 _STAMPED: Final = struct.Struct("<BQH32s")
 _STAMPED_LENGTH: Final = _STAMPED.size - 9
@@ -847,9 +849,6 @@ class TickPacker:
         entries += (log_time, start)
         chunk += _STAMPED.pack(_OP_MESSAGE, 0, channel, head_stamp)
         return start
-
-
-_HEAD_TIME: Final = struct.Struct("<4siI")
 
 
 def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:
