@@ -138,6 +138,7 @@ def paired_pass(records: list[TickRecord], path: Path) -> PairedPass:
     clock = time.perf_counter
     stack_s: list[float] = []
     with_writing_s: list[float] = []
+    path.unlink(missing_ok=True)  # a new log, as a recording writes (no old file to free)
     start = clock()
     writer = LogWriter(path, metadata=_meta(), force=True)
     open_s = clock() - start

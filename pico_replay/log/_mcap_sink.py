@@ -143,6 +143,9 @@ def run(fd: int, compression: str, commands: BinaryIO, report: BinaryIO) -> None
 def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     run(int(sys.argv[1]), sys.argv[2], sys.stdin.buffer, sys.stdout.buffer)
+    # Everything is written (unbuffered) and reported: skip the interpreter's teardown, which
+    # the parent would otherwise wait for when it closes the log.
+    os._exit(0)
 
 
 if __name__ == "__main__":
