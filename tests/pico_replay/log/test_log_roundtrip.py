@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 from pathlib import Path
@@ -178,11 +179,32 @@ def test_log_appears_only_when_closed_and_a_failed_run_stays_at_part(tmp_path: P
 
 
 def test_ticks_must_move_forward(tmp_path: Path) -> None:
-    records = list(synthetic_records(2))
+    records = list(synthetic_records(3))
     with LogWriter(tmp_path / "x.mcap", metadata=RunMetadata(Source.sim)) as writer:
         writer.write_tick(records[1])
         with pytest.raises(ValueError, match="does not follow"):
             writer.write_tick(records[0])
+        later_index = dataclasses.replace(records[0].tick, index=records[2].tick.index)
+        with pytest.raises(ValueError, match=r"at \d+ ns is not after"):
+            writer.write_tick(dataclasses.replace(records[0], tick=later_index))
+        writer.write_tick(records[2])
+    with LogReader(tmp_path / "x.mcap") as reader:
+        assert list(reader.ticks()) == records[1:]
+
+
+@pytest.mark.parametrize(
+    ("index", "t_ns", "message"),
+    [(0, -5, "MCAP times are unsigned"), (-1, 0, "ticks are numbered from 0")],
+)
+def test_a_first_tick_outside_mcap_ranges_is_refused(
+    tmp_path: Path, index: int, t_ns: int, message: str
+) -> None:
+    record = next(synthetic_records(1))
+    bad = dataclasses.replace(record, tick=dataclasses.replace(record.tick, index=index, t_ns=t_ns))
+    with LogWriter(tmp_path / "x.mcap", metadata=RunMetadata(Source.sim)) as writer:
+        with pytest.raises(ValueError, match=message):
+            writer.write_tick(bad)
+        writer.write_tick(record)
 
 
 def test_rosbags_anyreader_reads_our_log_including_our_types(tmp_path: Path) -> None:
