@@ -554,8 +554,8 @@ def _debug_counts(sizes: tuple[int, ...]) -> tuple[bytes, ...]:
 _DEBUG_COUNTS: dict[tuple[int, ...], tuple[bytes, ...]] = {}
 
 
-def _debug_body(buf: bytearray, debug: DebugGeometry) -> None:
-    """Append a pico_msgs/DebugGeometry after its stamp (DebugGeometry checks the shapes)."""
+def _debug_body(debug: DebugGeometry) -> bytes:
+    """A pico_msgs/DebugGeometry after its stamp (DebugGeometry checks the shapes)."""
     # The order of _DEBUG_FIELDS, spelled out: this runs every tick.
     arrays = (
         debug.segments_in_robot,
@@ -577,11 +577,10 @@ def _debug_body(buf: bytearray, debug: DebugGeometry) -> None:
         array.dtype == _F8 for array in arrays
     ):
         try:  # the arrays joined through the buffer protocol, as they are
-            buf += b"".join((h0, seg, h1, cor, h2, cvx, h3, gap, h4, sp, h5, par))  # type: ignore[arg-type]
-            return
+            return b"".join((h0, seg, h1, cor, h2, cvx, h3, gap, h4, sp, h5, par))  # type: ignore[arg-type]
         except TypeError:  # an array that is not C-contiguous
             pass
-    buf += b"".join(part for pair in zip(heads, map(_f8, arrays), strict=True) for part in pair)
+    return b"".join(part for pair in zip(heads, map(_f8, arrays), strict=True) for part in pair)
 
 
 def _f8(array: NDArray[Any]) -> bytes:
@@ -809,9 +808,11 @@ class TickPacker:
             _links_body(chunk, links)
             _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
         if debug is not None:
-            start = self._stamped(_S_DEBUG, log_time, head_stamp, chunk)
-            _debug_body(chunk, debug)
-            _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
+            channel, entries, _ = slots[_S_DEBUG] or self._new(_S_DEBUG)
+            entries += (log_time, len(chunk))
+            body = _debug_body(debug)
+            chunk += _STAMPED.pack(_OP_MESSAGE, _STAMPED_LENGTH + len(body), channel, head_stamp)
+            chunk += body
         if gt is not None:
             _, entries, prefix = slots[_S_GROUND_TRUTH] or self._new(_S_GROUND_TRUTH)
             entries += (log_time, len(chunk))
