@@ -684,6 +684,7 @@ class TickPacker:
         sequence, t_ns = tick.index, tick.t_ns
         sec, nanosec = divmod(t_ns, _NS_PER_S)
         head_stamp = _HEAD_STAMP.pack(sequence, log_time, log_time, _CDR_HEAD, sec, nanosec)
+        head_cdr = head_stamp[:_HEAD_CDR]
         laser, odom, pose, gt = tick.laser, tick.odom, trace.pose, record.ground_truth
 
         _, entries, prefix = slots[_S_TICK] or self._new(_S_TICK)
@@ -703,7 +704,7 @@ class TickPacker:
             odom_x, odom_y, odom_a = odom.x, odom.y, odom.a
         chunk += _M_TICK.pack(
             prefix,
-            head_stamp[:_HEAD_CDR],
+            head_cdr,
             sequence,
             sec,
             nanosec,
@@ -773,7 +774,7 @@ class TickPacker:
             )
         _, entries, prefix = slots[_S_CMD_VEL] or self._new(_S_CMD_VEL)
         entries += (log_time, len(chunk))
-        chunk += _M_TWIST.pack(prefix, head_stamp[:_HEAD_CDR], command.vx, command.vy, command.va)
+        chunk += _M_TWIST.pack(prefix, head_cdr, command.vx, command.vy, command.va)
         if command.speak is not None:
             body = _CDR_HEAD + _cdr_string(command.speak, 0)[0]
             self._bytes(_S_SPEAK, sequence, log_time, log_time, body, chunk)
