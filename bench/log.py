@@ -19,7 +19,8 @@ escape ends a run, so the runs are concatenated with their ticks renumbered). Th
   they are paid once per log, not per tick.
 * ``reader_vs_rosbags``: ticks per second of :meth:`LogReader.ticks` divided by ticks per second
   of reading the same file with ``rosbags.highlevel.AnyReader`` and deserializing every message;
-  target 1.0 or more (best of three each).
+  target 1.0 or more. Five pairs of whole-file reads, alternating; the median of the pairs'
+  ratios.
 * ``mb_per_minute``: file size (MB = 10⁶ bytes) per minute of run.
 
 Also printed: ``writer_alone_us_per_tick``, the writer's loop without the stack (open to close,
@@ -169,26 +170,34 @@ def write_seconds(records: list[TickRecord], path: Path) -> float:
     return _best(3, run)
 
 
-def our_read_seconds(path: Path) -> float:
-    def run() -> None:
-        with LogReader(path) as reader:
-            for _ in reader.ticks():
-                pass
-
-    return _best(3, run)
+def _read_ours(path: Path) -> None:
+    with LogReader(path) as reader:
+        for _ in reader.ticks():
+            pass
 
 
-def rosbags_read_seconds(path: Path) -> float:
+def _read_rosbags(path: Path) -> None:
     from rosbags.highlevel import AnyReader
 
     store = typestore()
+    with AnyReader([path], default_typestore=store) as reader:
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
 
-    def run() -> None:
-        with AnyReader([path], default_typestore=store) as reader:
-            for connection, _, raw in reader.messages():
-                reader.deserialize(raw, connection.msgtype)
 
-    return _best(3, run)
+def read_seconds(path: Path, pairs: int = 5) -> tuple[list[float], list[float]]:
+    """Seconds of reading ``path`` whole with our reader and with rosbags, ``pairs`` times each,
+    alternating (which goes first alternates too), after one untimed read of each."""
+    _read_ours(path)
+    _read_rosbags(path)
+    ours: list[float] = []
+    theirs: list[float] = []
+    for k in range(pairs):
+        for mine in (k % 2 == 0, k % 2 == 1):
+            start = time.perf_counter()
+            (_read_ours if mine else _read_rosbags)(path)
+            (ours if mine else theirs).append(time.perf_counter() - start)
+    return ours, theirs
 
 
 def main() -> None:
@@ -207,8 +216,7 @@ def main() -> None:
         passes = [paired_pass(records, path) for _ in range(3)]
         alone_s = write_seconds(records, path)
         size = path.stat().st_size
-        ours_s = our_read_seconds(path)
-        rosbags_s = rosbags_read_seconds(path)
+        ours, theirs = read_seconds(path)
     pass_ratios = [p.steady_ratio() for p in passes]
     steady = statistics.median(pass_ratios)
     write_s = statistics.median(p.steady_write_s() for p in passes)
@@ -221,7 +229,7 @@ def main() -> None:
         "write_overhead_ratio_passes": pass_ratios,
         "writer_open_ms": statistics.median(p.open_s for p in passes) * 1e3,
         "writer_close_ms": statistics.median(p.close_s for p in passes) * 1e3,
-        "reader_vs_rosbags": (n / ours_s) / (n / rosbags_s),
+        "reader_vs_rosbags": statistics.median(b / a for a, b in zip(ours, theirs, strict=True)),
         "reader_vs_rosbags_target": READER_TARGET,
         "mb_per_minute": size / 1e6 / minutes,
         "ticks": n,
@@ -230,8 +238,8 @@ def main() -> None:
         "writer_alone_us_per_tick": alone_s / n * 1e6,
         "lockstep_us_per_tick": loop_s / n * 1e6,
         "write_overhead_vs_lockstep": write_s / (loop_s / n),
-        "reader_ticks_per_s": n / ours_s,
-        "rosbags_ticks_per_s": n / rosbags_s,
+        "reader_ticks_per_s": n / statistics.median(ours),
+        "rosbags_ticks_per_s": n / statistics.median(theirs),
         "file_mb": size / 1e6,
     }
     if args.json:

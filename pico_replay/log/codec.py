@@ -19,6 +19,7 @@ import math
 import struct
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, Final, NamedTuple
 
 import numpy as np
@@ -174,8 +175,72 @@ def decode_event(data: bytes | memoryview) -> SimEvent:
 
 def decode_fsm(data: bytes | memoryview) -> FsmStatus:
     """Decode one ``/stack/fsm`` message."""
+    if _is_le(data):
+        return _fsm_from_body(bytes(data[4 + 8 :]))  # after the encapsulation header and stamp
     msg = _deserialize(data, "pico_msgs/msg/FsmState")
     return FsmStatus(msg.machine, msg.state, msg.event if msg.has_event else None)
+
+
+@functools.lru_cache(maxsize=256)
+def _fsm_from_body(body: bytes) -> FsmStatus:
+    """A pico_msgs/FsmState from what follows its stamp (states repeat tick after tick: cached;
+    the inverse of :func:`_fsm_body`). Offsets are relative to the CDR body, which the stamp
+    starts, so the machine name begins at 8."""
+    machine, offset = _read_string(body, 0, 8)
+    state, offset = _read_string(body, offset, 8 + offset)
+    if offset >= len(body) or body[offset] > 1:
+        raise ValueError("bad has_event flag in a FsmState")
+    has_event = body[offset] == 1
+    event, end = _read_string(body, offset + 1, 8 + offset + 1)
+    if end != len(body):
+        raise ValueError("trailing bytes after a FsmState")
+    return FsmStatus(machine, state, event if has_event else None)
+
+
+def _read_string(data: bytes, at: int, relative: int) -> tuple[str, int]:
+    """The CDR string at ``at`` in ``data`` (at ``relative`` from the CDR body's start, for its
+    alignment), and the position after it."""
+    at += -relative % 4
+    (length,) = _U32.unpack_from(data, at)
+    start = at + 4
+    if length == 0 or start + length > len(data) or data[start + length - 1] != 0:
+        raise ValueError("bad string in a CDR message")
+    return data[start : start + length - 1].decode("utf-8"), start + length
+
+
+def _decode_debug(data: bytes | memoryview) -> DebugGeometry:
+    """Decode one ``/stack/debug/geometry`` message.
+
+    Its arrays are read-only views into one copy of the message (a few hundred bytes), which
+    DebugGeometry keeps as they are; empty ones are shared.
+    """
+    if not _is_le(data):
+        dm = _deserialize(data, "pico_msgs/msg/DebugGeometry")
+        return DebugGeometry(
+            **{name: getattr(dm, name).reshape((-1, *shape)) for name, shape in _DEBUG_FIELDS}
+        )
+    body = bytes(data)
+    arrays = {}
+    offset = 4 + 8  # after the encapsulation header and the stamp
+    for name, shape in _DEBUG_FIELDS:
+        offset += -offset % 4  # (offsets from 4 keep CDR's alignment: it counts from byte 4)
+        (n,) = _U32.unpack_from(body, offset)
+        offset += 4
+        if n:
+            offset += -(offset - 4) % 8
+            arrays[name] = np.frombuffer(body, "<f8", n, offset).reshape((-1, *shape))
+            offset += 8 * n
+        else:
+            arrays[name] = _EMPTY_DEBUG[name]
+    if offset != len(body):
+        raise ValueError("trailing bytes after a DebugGeometry")
+    return DebugGeometry(**arrays)
+
+
+#: The empty array of each DebugGeometry field, shared by the decoded messages (read-only).
+_EMPTY_DEBUG: Final = MappingProxyType(
+    {name: _readonly_copy(np.empty((0, *shape)), np.float64) for name, shape in _DEBUG_FIELDS}
+)
 
 
 def decode_group(messages: Sequence[tuple[str, bytes | memoryview]]) -> TickRecord:
@@ -247,10 +312,7 @@ def decode_group(messages: Sequence[tuple[str, bytes | memoryview]]) -> TickReco
         )
     debug: DebugGeometry | None = None
     if schema.DEBUG in by_topic:
-        dm = _deserialize(by_topic[schema.DEBUG], "pico_msgs/msg/DebugGeometry")
-        debug = DebugGeometry(
-            **{name: getattr(dm, name).reshape((-1, *trailing)) for name, trailing in _DEBUG_FIELDS}
-        )
+        debug = _decode_debug(by_topic[schema.DEBUG])
     ground_truth: Pose2 | None = None
     if schema.GROUND_TRUTH in by_topic:
         x, y = _decode_pose_stamped_xy(by_topic[schema.GROUND_TRUTH])

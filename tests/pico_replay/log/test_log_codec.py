@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+import struct
 
 import numpy as np
 import pytest
@@ -118,6 +119,21 @@ def test_big_endian_cdr_falls_back_to_rosbags() -> None:
     assert big[:2] == b"\x00\x00"
     ranges = codec._decode_ranges(big)
     assert ranges.tobytes() == record.tick.laser.ranges.tobytes()  # type: ignore[union-attr]
+
+
+def test_fsm_and_debug_decoders_read_big_endian_and_refuse_truncated_messages() -> None:
+    store = schema.typestore()
+    record = next(synthetic_records(1))
+    messages = {m.topic: bytes(m.data) for m in encode_record(record)}
+    for topic in (schema.FSM, schema.DEBUG):
+        msg = store.deserialize_cdr(messages[topic], schema.TOPIC_TYPES[topic])
+        big = bytes(store.serialize_cdr(msg, schema.TOPIC_TYPES[topic], little_endian=False))
+        group = [(t, big if t == topic else data) for t, data in messages.items()]
+        assert decode_group(group) == record, topic
+        for cut in (len(messages[topic]) - 1, 13):
+            short = [(t, data[:cut] if t == topic else data) for t, data in messages.items()]
+            with pytest.raises((ValueError, struct.error)):
+                decode_group(short)
 
 
 def test_inconsistent_groups_name_the_tick_and_topic() -> None:
