@@ -10,7 +10,7 @@ escape ends a run, so the runs are concatenated with their ticks renumbered). Th
   followed by :meth:`LogWriter.write_tick` (zstd). Pairing the blocks in time cancels the drift of
   a shared machine, which moves a whole pass by ±30 % between runs; which stack goes first
   alternates. The ratio is the median over the pairs of the per-tick difference, divided by the
-  median per-tick time of the stack alone; the median of three such passes is printed. Work the
+  median per-tick time of the stack alone; the median of five such passes is printed. Work the
   writer hands to its child process counts only as far as it slows the loop down (pipe writes,
   a shared core); target 0.10.
 * ``write_overhead_ratio_whole_run``: the same passes summed over the whole run, with opening
@@ -58,6 +58,8 @@ WRITE_TARGET = 0.10
 READER_TARGET = 1.0
 #: Ticks per block of a paired pass: ten chunks of one second at 20 Hz.
 BLOCK = 200
+#: Paired passes over the run; their median is the figure.
+PASSES = 5
 
 
 def _log(message: str) -> None:
@@ -209,11 +211,11 @@ def main() -> None:
     _log(f"simulating {args.minutes:g} min of escape runs …")
     records, loop_s = collect_run(args.minutes)
     n = len(records)
-    _log(f"{n} ticks; three paired passes of the stack with and without writing, the readers …")
+    _log(f"{n} ticks; {PASSES} paired passes of the stack with and without writing, the readers …")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.mcap"
         write_seconds(records[:200], path)  # builds the typestore once, as any first log does
-        passes = [paired_pass(records, path) for _ in range(3)]
+        passes = [paired_pass(records, path) for _ in range(PASSES)]
         alone_s = write_seconds(records, path)
         size = path.stat().st_size
         ours, theirs = read_seconds(path)
