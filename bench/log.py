@@ -21,7 +21,8 @@ escape ends a run, so the runs are concatenated with their ticks renumbered). Th
   of reading the same file with ``rosbags.highlevel.AnyReader`` and deserializing every message;
   target 1.0 or more. Five pairs of whole-file reads, alternating; the median of the pairs'
   ratios.
-* ``mb_per_minute``: file size (MB = 10⁶ bytes) per minute of run.
+* ``mb_per_minute``: file size (MB = 10⁶ bytes) per minute of run; with ``zstd_level{1,3}_ratio``
+  and ``_us_per_chunk``, how the chunks compress at the sink's level 1 and at zstd's default 3.
 
 Also printed: ``writer_alone_us_per_tick``, the writer's loop without the stack (open to close,
 best of three); there the child's compression is on the critical path, as nothing else runs.
@@ -202,6 +203,29 @@ def read_seconds(path: Path, pairs: int = 5) -> tuple[list[float], list[float]]:
     return ours, theirs
 
 
+def zstd_levels(path: Path) -> dict[str, float]:
+    """How the log's chunk records compress with zstd level 1 (the sink's) and level 3 (the
+    library's default): compressed over uncompressed size, and the time per chunk (best of 3)."""
+    import zstandard
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    with path.open("rb") as stream:
+        chunks = [
+            zstandard.ZstdDecompressor().decompress(r.data, max_output_size=r.uncompressed_size)
+            for r in StreamReader(stream, emit_chunks=True).records
+            if isinstance(r, Chunk)
+        ]
+    total = sum(map(len, chunks))
+    out = {}
+    for level in (1, 3):
+        compress = zstandard.ZstdCompressor(level=level).compress
+        out[f"zstd_level{level}_ratio"] = sum(len(compress(c)) for c in chunks) / total
+        seconds = _best(3, lambda compress=compress: [compress(c) for c in chunks])  # type: ignore[misc]
+        out[f"zstd_level{level}_us_per_chunk"] = seconds / len(chunks) * 1e6
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -218,6 +242,7 @@ def main() -> None:
         passes = [paired_pass(records, path) for _ in range(PASSES)]
         alone_s = write_seconds(records, path)
         size = path.stat().st_size
+        levels = zstd_levels(path)
         ours, theirs = read_seconds(path)
     pass_ratios = [p.steady_ratio() for p in passes]
     steady = statistics.median(pass_ratios)
@@ -243,6 +268,7 @@ def main() -> None:
         "reader_ticks_per_s": n / statistics.median(ours),
         "rosbags_ticks_per_s": n / statistics.median(theirs),
         "file_mb": size / 1e6,
+        **levels,
     }
     if args.json:
         print(json.dumps(figures))
@@ -265,7 +291,12 @@ def main() -> None:
         f"{figures['rosbags_ticks_per_s']:.0f} ticks/s -> {figures['reader_vs_rosbags']:.2f}× "
         f"(target ≥ {READER_TARGET:g}×)"
     )
-    print(f"size: {figures['file_mb']:.1f} MB -> {figures['mb_per_minute']:.2f} MB per minute")
+    print(
+        f"size: {figures['file_mb']:.1f} MB -> {figures['mb_per_minute']:.2f} MB per minute; "
+        f"chunks at zstd level 1 {levels['zstd_level1_ratio']:.3f} of their size in "
+        f"{levels['zstd_level1_us_per_chunk']:.0f} µs each, at level 3 "
+        f"{levels['zstd_level3_ratio']:.3f} in {levels['zstd_level3_us_per_chunk']:.0f} µs"
+    )
 
 
 if __name__ == "__main__":

@@ -484,7 +484,6 @@ _HEAD_SIZE: Final = struct.calcsize(_HEAD)
 _HEAD_FIXED: Final = _HEAD_SIZE - 9
 _CDR_HEAD: Final = b"\x00\x01\x00\x00"
 _U32_PAD4: Final = struct.Struct("<I4x")  # a sequence count followed by padding to 8
-_U64: Final = struct.Struct("<Q")
 _ZERO_U32: Final = bytes(4)
 _F4: Final = np.dtype("<f4")
 _F8: Final = np.dtype("<f8")
@@ -589,12 +588,14 @@ def _sequence(buf: bytearray, offset: int, array: NDArray[Any], dtype: np.dtype[
     return offset + len(data)
 
 
-def _links_body(buf: bytearray, links: LinkCosts) -> None:
-    """Append a pico_msgs/LinkCosts after its stamp."""
+def _links_body(links: LinkCosts) -> bytes:
+    """A pico_msgs/LinkCosts after its stamp."""
+    buf = bytearray()
     offset = _sequence(buf, 8, links.edges[:, 0], _I4)
     offset = _sequence(buf, offset, links.edges[:, 1], _I4)
     offset = _sequence(buf, offset, links.costs, _F8)
     _sequence(buf, offset, np.asarray(links.path, dtype=_I4), _I4)
+    return bytes(buf)
 
 
 def _debug_counts(sizes: tuple[int, ...]) -> tuple[bytes, ...]:
@@ -867,9 +868,11 @@ class TickPacker:
             chunk += _STAMPED.pack(_OP_MESSAGE, _STAMPED_LENGTH + len(body), channel, head_stamp)
             chunk += body
         if links is not None:
-            start = self._stamped(_S_LINKS, log_time, head_stamp, chunk)
-            _links_body(chunk, links)
-            _U64.pack_into(chunk, start + 1, len(chunk) - start - 9)
+            channel, entries, _ = slots[_S_LINKS] or self._new(_S_LINKS)
+            entries += (log_time, len(chunk))
+            body = _links_body(links)
+            chunk += _STAMPED.pack(_OP_MESSAGE, _STAMPED_LENGTH + len(body), channel, head_stamp)
+            chunk += body
         if debug is not None:
             channel, entries, _ = slots[_S_DEBUG] or self._new(_S_DEBUG)
             entries += (log_time, len(chunk))
@@ -904,15 +907,6 @@ class TickPacker:
             _OP_MESSAGE, _HEAD_FIXED + len(body), channel, sequence, log_time, publish_time
         )
         chunk += body
-
-    def _stamped(self, slot: int, log_time: int, head_stamp: bytes, chunk: bytearray) -> int:
-        """Start a message stamped with the tick, to be continued by the caller, who sets its
-        record length once it is complete; returns its offset."""
-        channel, entries, _ = self._slots[slot] or self._new(slot)
-        start = len(chunk)
-        entries += (log_time, start)
-        chunk += _STAMPED.pack(_OP_MESSAGE, 0, channel, head_stamp)
-        return start
 
 
 def encode_messages(record: TickRecord) -> list[tuple[str, bytes, int]]:

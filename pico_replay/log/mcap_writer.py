@@ -126,8 +126,8 @@ class McapWriter:
     """Writes one MCAP file to ``stream`` (binary, unbuffered, at its start; not closed here).
 
     Schemas and channels are registered at any time and go into the open chunk; the caller
-    appends Message records to :attr:`chunk` (with their :meth:`entries` and
-    :meth:`note_times`) until :meth:`end_chunk` hands it to the child process.
+    appends Message records to :attr:`chunk` (and their :meth:`entries`) until
+    :meth:`end_chunk` hands it to the child process.
     ``compression`` is ``"zstd"``, ``"lz4"`` or ``""``. Call :meth:`finish` once at the end (or
     :meth:`abandon` to stop without a summary). POSIX only: the child inherits the file
     descriptor (``pass_fds``) and writes with ``os.writev``.
@@ -181,15 +181,13 @@ class McapWriter:
     def _new_chunk(self) -> None:
         #: The records of the open chunk, in order.
         self._chunk = bytearray()
-        self._chunk_start_ns = _NO_TIME
-        self._chunk_end_ns = 0
 
     @property
     def chunk(self) -> bytearray:
         """The records of the open chunk, for a caller that packs Message records itself (as
         :class:`~pico_replay.log.codec.TickPacker` does): append whole records only, each with
-        its log time and offset appended to :meth:`entries` of its channel, and report their
-        time span with :meth:`note_times`. A new one is opened when the chunk ends."""
+        its log time and offset appended to :meth:`entries` of its channel. A new one is opened
+        when the chunk ends."""
         return self._chunk
 
     def entries(self, channel_id: int) -> list[int]:
@@ -198,11 +196,6 @@ class McapWriter:
         The same list for the whole file (emptied when a chunk ends), so a caller may keep it.
         """
         return self._entries[channel_id]
-
-    def note_times(self, start_ns: int, end_ns: int) -> None:
-        """Widen the open chunk's message time span to ``start_ns .. end_ns``."""
-        self._chunk_start_ns = min(self._chunk_start_ns, start_ns)
-        self._chunk_end_ns = max(self._chunk_end_ns, end_ns)
 
     @property
     def chunk_size(self) -> int:
@@ -248,15 +241,18 @@ class McapWriter:
         chunk = self._chunk
         if not chunk:
             return
-        # One MessageIndex per channel with messages in the chunk, by channel id.
+        # One MessageIndex per channel with messages in the chunk, by channel id; the chunk's
+        # message time span from the same entries.
         indexes = bytearray()
         offsets: list[int] = []
-        count = 0
+        count, start, end = 0, _NO_TIME, 0
         for channel_id, entries in self._entries.items():
             if not entries:
                 continue
             n = len(entries) >> 1
             count += n
+            times = entries[0::2]
+            start, end = min(start, *times), max(end, *times)
             self._counts[channel_id] = self._counts.get(channel_id, 0) + n
             offsets += (channel_id, len(indexes))
             indexes += _MESSAGE_INDEX_HEAD.pack(
@@ -272,7 +268,6 @@ class McapWriter:
             self._sent.append(None)
             self._new_chunk()
             return
-        start, end = self._chunk_start_ns, self._chunk_end_ns
         self._message_count += count
         self._start_ns = min(self._start_ns, start)
         self._end_ns = max(self._end_ns, end)

@@ -222,19 +222,12 @@ class LogWriter:
         flushed_ns = self._flushed_ns
         assert flushed_ns is not None
         chunk = writer.chunk
-        first_ns = None  # of the first tick packed into the open chunk
-        t_ns = 0
         for record in pending:
             t_ns = record.tick.t_ns
-            if first_ns is None:
-                first_ns = t_ns
             pack(record, t_ns, chunk)
             if len(chunk) >= chunk_size or t_ns - flushed_ns >= interval:
-                writer.note_times(first_ns, t_ns)
                 writer.end_chunk()
-                chunk, first_ns, flushed_ns = writer.chunk, None, t_ns
-        if first_ns is not None:
-            writer.note_times(first_ns, t_ns)
+                chunk, flushed_ns = writer.chunk, t_ns
         self._flushed_ns = flushed_ns
 
     def close(self, outcome: Outcome | None = None, *, interrupted: bool = False) -> Path:
