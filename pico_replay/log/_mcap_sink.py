@@ -79,7 +79,7 @@ def _compressor(compression: str) -> Callable[[memoryview], Buffer]:
         import zstandard  # (only the compression in use is imported)
 
         # Level 1, not the default 3: on pico chunks (noisy float32 scans) it compresses to
-        # 0.649 of the records against 0.645, in about three quarters of the time or less
+        # 0.649 of the records against 0.645, in 0.7–0.85 of the time in our runs
         # (bench/log.py prints both).
         compress: Callable[[memoryview], bytes] = zstandard.ZstdCompressor(level=1).compress
         return compress
