@@ -860,11 +860,10 @@ def _blueprint(
         ),
     ]
     if divergence is not None:
-        # rerun 0.41 blueprints cannot place the time cursor; a paused time panel on the tick
-        # timeline with the divergence window selected is the closest it offers.
+        # No rerun release up to 0.46 lets a blueprint place the time cursor; the tick timeline
+        # with the ticks around the divergence selected is the closest it offers.
         time_panel = rrb.TimePanel(
             timeline="tick",
-            play_state="paused",
             time_selection=rrb.components.AbsoluteTimeRange(
                 max(0, divergence.tick - DIVERGENCE_WINDOW_TICKS),
                 divergence.tick + DIVERGENCE_WINDOW_TICKS,

@@ -277,10 +277,8 @@ def _maybe_rrd(
     )
     where = ""
     if isinstance(diff, dict) and diff.get("tick") is not None:
-        # rerun 0.41 blueprints cannot place the time cursor; the time panel selects around it.
-        where = (
-            f" (opens paused with the ticks around the first divergence, {diff['tick']}, selected)"
-        )
+        # rerun blueprints cannot place the time cursor; the time panel selects around it.
+        where = f" (opens with the ticks around the first divergence, {diff['tick']}, selected)"
     err_console.print(f"wrote {rrd}{where}; open it with: rerun {rrd}")
 
 
