@@ -24,7 +24,10 @@ from pico_replay.diff.records import CHANNELS, Divergence
 from pico_replay.diff.tolerances import Tolerances
 from pico_replay.run.records import Outcome, TickRecord
 
-__all__ = ["EXIT_CODES", "DiffResult", "Verdict", "diff_runs"]
+__all__ = ["CHANNELS_JUDGED", "EXIT_CODES", "DiffResult", "Verdict", "diff_runs"]
+
+#: Every channel a diff can judge, in report order.
+CHANNELS_JUDGED: tuple[str, ...] = ("ticks", "pose", "fsm", "links", "commands", "closed_loop")
 
 
 class Verdict(StrEnum):
@@ -41,7 +44,9 @@ EXIT_CODES: dict[Verdict, int] = {Verdict.PASS: 0, Verdict.REGRESSION: 1, Verdic
 class DiffResult:
     """Everything one diff found. ``ticks`` is the number of ticks compared; ``regressions`` the
     channels that regressed (of ``ticks``, ``pose``, ``fsm``, ``links``, ``commands``,
-    ``closed_loop``); ``errors`` why the input was unusable."""
+    ``closed_loop``); ``judged`` the channels whose findings could make one (a closed-loop
+    comparison reports the others but judges only the outcome); ``errors`` why the input was
+    unusable."""
 
     verdict: Verdict
     ticks: int
@@ -55,6 +60,7 @@ class DiffResult:
     tolerances: Tolerances
     regressions: tuple[str, ...]
     errors: tuple[str, ...]
+    judged: tuple[str, ...] = CHANNELS_JUDGED
 
     @property
     def exit_code(self) -> int:
@@ -98,7 +104,7 @@ def diff_runs(
         "commands": commands.regression,
         "closed_loop": loop is not None and loop.regression,
     }
-    judged = set(flags) if judge is None else set(judge)
+    judged = tuple(name for name in flags if judge is None or name in judge)
     regressions = tuple(name for name, failed in flags.items() if failed and name in judged)
     if errors:
         verdict = Verdict.ERROR
@@ -132,4 +138,5 @@ def diff_runs(
         tolerances=tol,
         regressions=regressions,
         errors=errors,
+        judged=judged,
     )

@@ -206,6 +206,7 @@ def to_json(result: DiffResult) -> dict[str, JsonValue]:
         "closed_loop": _closed_loop(result.closed_loop),
         "exit_code": result.exit_code,
         "regressions": result.regressions,
+        "judged": result.judged,
         "errors": result.errors,
         "commands": _commands(result.commands),
         "tick_alignment": {

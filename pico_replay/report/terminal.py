@@ -73,7 +73,7 @@ def _overview(result: DiffResult, found: dict[str, list[str]]) -> Table:
     table.add_column("first tick", justify="right")
     table.add_column("summary", overflow="fold")
     p, lk, c = result.pose, result.links, result.commands
-    ok = {
+    same = {
         "ticks": f"{result.ticks} aligned",
         "pose": f"max {p.max_m:.4g} m, heading {p.max_heading_rad:.4g} rad over {p.compared}",
         "fsm": f"{len(result.fsm.baseline_runs)} runs, same sequence",
@@ -85,14 +85,20 @@ def _overview(result: DiffResult, found: dict[str, list[str]]) -> Table:
         if channel == "closed_loop" and result.closed_loop is None:
             continue
         lines = found[channel]
-        failed = channel in result.regressions
-        status = Text("FAIL", style="red") if failed else Text("ok", style="green")
+        if channel in result.regressions:
+            status = Text("FAIL", style="red")
+        elif channel not in result.judged:
+            # Reported, not judged (a closed-loop comparison judges the outcome only): say
+            # whether it differs, never "ok" beside a difference.
+            status = Text("differs" if lines else "same", style="yellow" if lines else "")
+        else:
+            status = Text("ok", style="green")
         first = _first_tick(result, channel)
         table.add_row(
             title,
             status,
             "" if first is None else str(first),
-            lines[0] if failed and lines else ok[channel],
+            lines[0] if lines else same[channel],
         )
     return table
 
