@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import pico_replay
+from pico_replay.bundled import bundled_scenario
 from pico_replay.diff import diff_runs
 from pico_replay.diff.verdict import DiffResult
 from pico_replay.errors import PicoError
@@ -25,21 +25,13 @@ from pico_replay.replay import Side, known_world, recorded_side, run_side
 from pico_replay.report import dumps
 from pico_replay.run.records import Outcome
 
-__all__ = ["DemoResult", "bundled_maps", "run_demo"]
+__all__ = ["STORY_SCENARIO", "DemoResult", "run_demo"]
 
 #: The parameter the 2020 story is about, and its value on the day and after the fix.
 STORY_KEY = "perception.min_line_length"
 STUCK, FIXED = "50", "20"
-
-
-def bundled_maps() -> Path:
-    """The ``maps/`` folder of the checkout this package runs from."""
-    maps = Path(pico_replay.__file__).resolve().parents[1] / "maps"
-    if not (maps / "escape_failure2020").is_dir():
-        raise PicoError(
-            f"{maps}: the bundled maps are not there; install from a clone with `pip install -e .`"
-        )
-    return maps
+#: The bundled scenario of the 2020 failure (see maps/escape_failure2020/README.md).
+STORY_SCENARIO = "escape_failure2020/min_line_length_50"
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,7 +54,7 @@ def run_demo(
     """Run the demo into ``out_dir`` (created); ``say`` receives one line per step."""
     from pico_replay.rerun_view import write_rrd
 
-    scenario_path = bundled_maps() / "escape_failure2020" / "min_line_length_50.scenario.json"
+    scenario_path = bundled_scenario(STORY_SCENARIO)
     out_dir.mkdir(parents=True, exist_ok=True)
     stuck_log, fixed_log = out_dir / "stuck.mcap", out_dir / "fixed.mcap"
     diff_json, rrd = out_dir / "diff.json", out_dir / "diff.rrd"
@@ -85,7 +77,7 @@ def run_demo(
     if first is not None:
         say(
             f"    first divergence at tick {first.tick} (t = {first.t_s:.2f} s) in {first.channel}:"
-            f" recorded {first.baseline} -> replayed {first.candidate}"
+            f" recorded {_value(first.baseline)} -> replayed {_value(first.candidate)}"
         )
 
     say(f"3/4 re-simulating the scenario with {STORY_KEY}={FIXED} (closed loop) ...")
@@ -115,6 +107,13 @@ def run_demo(
     return DemoResult(
         stuck_log, fixed_log, diff_json, rrd, rec.outcome, fixed.outcome, open_loop, verdict
     )
+
+
+def _value(value: object) -> str:
+    """A diverging value as a person reads it: a command as ``vx 0, vy 0, va +1.2``."""
+    if isinstance(value, dict) and {"vx", "vy", "va"} <= value.keys():
+        return ", ".join(f"{axis} {value[axis]:+.3g}" for axis in ("vx", "vy", "va"))
+    return str(value)
 
 
 def _outcome(outcome: Outcome | None) -> str:

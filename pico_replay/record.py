@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pico_stack
+from pico_replay.bundled import resolve_scenario
 from pico_replay.log.metadata import Mission, RunMetadata, Source, git_revision
 from pico_replay.log.writer import Compression, LogWriter
 from pico_replay.run.lockstep import simulate
@@ -64,10 +65,11 @@ class RecordResult:
 
 
 def load_scenario(
-    path: Path, *, map_path: Path | None = None, start: Pose2 | None = None
+    path: Path | str, *, map_path: Path | None = None, start: Pose2 | None = None
 ) -> Scenario:
-    """Read a scenario file, optionally with another map and a fixed start pose (map frame)."""
-    scenario = read_scenario(path)
+    """Read a scenario file or bundled scenario (:func:`pico_replay.bundled.resolve_scenario`),
+    optionally with another map and a fixed start pose (map frame)."""
+    scenario = read_scenario(resolve_scenario(path))
     if map_path is not None:
         scenario = dataclasses.replace(scenario, map=read_map(map_path))
     if start is not None:

@@ -235,7 +235,13 @@ def update(
 @app.command("add")
 @handle_errors
 def add(
-    scenario: Annotated[Path, typer.Argument(help="Scenario JSON to record.", show_default=False)],
+    scenario: Annotated[
+        Path,
+        typer.Argument(
+            help="Scenario JSON to record, or a bundled scenario's name (pico map list).",
+            show_default=False,
+        ),
+    ],
     directory: Annotated[Path, typer.Argument(help="The suite's folder.")] = DEFAULT_DIR,
     duration: Annotated[
         float | None, typer.Option(min=0.0, help="Stop after this many simulated seconds.")
@@ -253,8 +259,6 @@ def add(
     NAME.toml and its line in DIRECTORY/README.md."""
     from pico_replay.golden.add import add_golden
 
-    if not scenario.is_file():
-        raise fail(f"{scenario}: no such file", 2)
     result = add_golden(
         scenario,
         directory,

@@ -49,7 +49,12 @@ def _start(value: str | None) -> Any:
 @handle_errors
 def record(
     *,
-    scenario: Annotated[Path, typer.Argument(help="Scenario JSON file.")],
+    scenario: Annotated[
+        Path,
+        typer.Argument(
+            help="Scenario JSON file, or the name of a bundled scenario (pico map list)."
+        ),
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Log file to write (.mcap).")],
     seed: Annotated[int | None, typer.Option(help="Root seed (default: the scenario's).")] = None,
     stack: Annotated[str | None, typer.Option(help="Stack name or module:attr.")] = None,

@@ -54,6 +54,34 @@ def summary(path: Path, item: MapFile) -> str:
     )
 
 
+@app.command("list")
+@handle_errors
+def list_bundled(
+    json_: Annotated[bool, typer.Option("--json", help="One JSON array on stdout.")] = False,
+) -> None:
+    """Name the bundled scenarios (usable wherever a scenario file is expected)."""
+    import json
+
+    from rich.console import Console
+    from rich.markup import escape
+
+    from pico_replay.bundled import bundled_scenarios
+
+    scenarios = bundled_scenarios()
+    if json_:
+        rows = [
+            {"name": s.name, "mission": s.mission, "description": s.description}
+            | {"path": str(s.path)}
+            for s in scenarios
+        ]
+        typer.echo(json.dumps(rows, indent=2))
+        return
+    out = Console(highlight=False, soft_wrap=True)
+    width = max(len(s.name) for s in scenarios)
+    for s in scenarios:
+        out.print(f"{escape(s.name):<{width}}  {s.mission:<8}  {escape(s.description)}")
+
+
 @app.command("check")
 def check(
     files: Annotated[
