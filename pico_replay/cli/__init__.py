@@ -31,6 +31,30 @@ def main(
     ),
 ) -> None:
     """Record, replay, diff and regression-test runs of the PICO robot stack."""
+    _check_dependencies()
+
+
+def _check_dependencies() -> None:
+    """One line and exit 2 when a dependency is outside the tested range (see
+    :mod:`pico_replay.compat`); a warning only with PICO_ALLOW_UNTESTED=1."""
+    import os
+
+    from pico_replay.cli._common import err_console, fail
+    from pico_replay.compat import ALLOW_UNTESTED_ENV, outside_range
+
+    problems = outside_range()
+    if not problems:
+        return
+    if os.environ.get(ALLOW_UNTESTED_ENV, "") not in ("", "0"):
+        for line in problems:
+            err_console.print(f"warning: {line}; going on ({ALLOW_UNTESTED_ENV} is set)")
+        return
+    for line in problems[:-1]:
+        fail(line)
+    raise fail(
+        f"{problems[-1]}; install the tested versions (pip install -c constraints.txt ...) "
+        f"or set {ALLOW_UNTESTED_ENV}=1 to try anyway"
+    )
 
 
 from pico_replay.cli import maps as _maps  # noqa: E402 - registered after the app exists
