@@ -9,17 +9,18 @@ import cv2
 from typer.testing import CliRunner
 
 from pico_replay.cli import app
+from tests.pico_stack.maps.heightmap_support import hospital_image, write_image
 
 MAPS = Path(__file__).resolve().parents[3] / "maps"
 runner = CliRunner()
 
 
-def test_check_prints_one_summary_line_per_file() -> None:
+def test_check_prints_one_summary_line_per_file(tmp_path: Path) -> None:
     files = [
         MAPS / "hospital2020.json",
         MAPS / "hospital2020.waypoints.json",
         MAPS / "hospital2020.scenario.json",
-        MAPS / "heightmaps" / "emc_simulator_2022.pgm",
+        write_image(tmp_path / "floor.pgm", hospital_image()),
     ]
     result = runner.invoke(app, ["map", "check", *map(str, files)])
     assert result.exit_code == 0, result.output
@@ -30,7 +31,8 @@ def test_check_prints_one_summary_line_per_file() -> None:
     assert "89 waypoints" in lines[1]
     assert "hospital on map 'hospital2020'" in lines[2]
     assert "[0, 3, 5]" in lines[2]
-    assert "4 doors" in lines[3]
+    assert lines[3].startswith(f"{files[3]}: map 'floor': ")
+    assert "2 doors" in lines[3]
     assert result.stderr == ""
 
 
@@ -91,5 +93,6 @@ def test_preview_of_a_bad_or_mapless_file_fails_cleanly(tmp_path: Path) -> None:
 
 def test_shipped_previews_exist_and_are_small() -> None:
     previews = sorted((MAPS / "previews").glob("*.png"))
-    assert len(previews) >= 8
+    scenarios = sorted(MAPS.glob("*.scenario.json"))
+    assert [p.name for p in previews] == [s.name.removesuffix(".json") + ".png" for s in scenarios]
     assert all(p.stat().st_size < 300_000 for p in previews)

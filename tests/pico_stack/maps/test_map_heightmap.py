@@ -1,5 +1,6 @@
 """Heightmap images as vector maps: axes and scale of the 2020 simulator
-(emc_simulator@d25f16a src/heightmap.cpp), door regions, and the real heightmaps in maps/."""
+(emc_simulator@d25f16a src/heightmap.cpp), door regions, and floors drawn with OpenCV as PGM and
+PNG files."""
 
 from __future__ import annotations
 
@@ -13,8 +14,8 @@ import pytest
 from pico_stack.errors import MapError
 from pico_stack.maps import heightmap_from_image, parse_heightmap, read_heightmap
 from pico_stack.maps.heightmap import HEIGHTMAP_RESOLUTION_M, pixel_to_world
+from tests.pico_stack.maps.heightmap_support import HOSPITAL_SHAPE, hospital_image, write_image
 
-HEIGHTMAPS = Path(__file__).resolve().parents[3] / "maps" / "heightmaps"
 RES = HEIGHTMAP_RESOLUTION_M
 
 
@@ -92,35 +93,49 @@ def test_an_empty_heightmap_is_an_error() -> None:
         heightmap_from_image(np.full((10, 10), 255, dtype=np.uint8), source="x.png")
 
 
-def test_the_2022_heightmap_has_four_doors() -> None:
-    path = HEIGHTMAPS / "emc_simulator_2022.pgm"
-    m = read_heightmap(path)
-    assert len(m.doors) == 4
-    for door in m.doors:
-        assert door.slide_sign == -1  # its doors are grey 127
-        assert 0.9 <= door.length_m <= 1.5
-        assert 0.15 <= door.thickness_m <= 0.2
-    rows, cols = 569, 1100
-    xmin, ymin, xmax, ymax = m.bounds()
-    assert -rows * RES / 2 <= xmin < xmax <= rows * RES / 2
-    assert -cols * RES / 2 <= ymin < ymax <= cols * RES / 2
-
-
-@pytest.mark.parametrize(
-    ("name", "shape"),
-    [
-        ("hospital2019_hosp.png", (384, 481)),
-        ("hospital2019_hospobst1.png", (384, 481)),
-        ("emc_simulator_2020_maze.pgm", (339, 336)),
-    ],
-)
-def test_the_real_heightmaps_load_inside_their_image(name: str, shape: tuple[int, int]) -> None:
-    m = read_heightmap(HEIGHTMAPS / name)
-    assert m.doors == ()
-    assert m.walls.shape[0] > 10
+def _world(px: float, py: float, shape: tuple[int, int]) -> tuple[float, float]:
+    """The simulator's formula, written out: image up is +x, image left is +y, centred."""
     rows, cols = shape
+    return (rows - py - 1) * RES - rows * RES / 2, -(px * RES - cols * RES / 2)
+
+
+@pytest.mark.parametrize("suffix", [".pgm", ".png"])
+def test_a_drawn_floor_with_grey_doors_reads_from_its_file(tmp_path: Path, suffix: str) -> None:
+    path = write_image(tmp_path / f"floor{suffix}", hospital_image())
+    m = read_heightmap(path)
+    assert m.name == "floor"
+    assert len(m.doors) == 2
+    for door in m.doors:
+        assert door.slide_sign == -1  # grey 127 < 128
+        assert door.length_m == pytest.approx(40 * RES)
+        assert door.thickness_m == pytest.approx(6 * RES)
+        assert not door.initially_open
+    by_heading = {d.heading_rad: d for d in m.doors}
+    # taller than wide in the image (rows 100-139, columns 150-155): along world x
+    np.testing.assert_allclose(by_heading[0.0].center, _world(152.5, 119.5, HOSPITAL_SHAPE))
+    # wider than tall (rows 120-125, columns 250-289): along world y
+    np.testing.assert_allclose(by_heading[math.pi / 2].center, _world(269.5, 122.5, HOSPITAL_SHAPE))
+    # the walls stay inside the outer wall, drawn from pixel 8 to 391 and 8 to 231
     xmin, ymin, xmax, ymax = m.bounds()
-    assert -rows * RES / 2 <= xmin < xmax <= rows * RES / 2
-    assert -cols * RES / 2 <= ymin < ymax <= cols * RES / 2
+    (x_lo, y_hi), (x_hi, y_lo) = _world(8, 231, HOSPITAL_SHAPE), _world(391, 8, HOSPITAL_SHAPE)
+    assert (xmin, xmax) == pytest.approx((x_lo, x_hi))
+    assert (ymin, ymax) == pytest.approx((y_lo, y_hi))
     lengths = np.hypot(*(m.wall_segments[:, 1] - m.wall_segments[:, 0]).T)
     assert lengths.min() > 0
+
+
+def test_pgm_and_png_of_one_image_give_the_same_map(tmp_path: Path) -> None:
+    image = hospital_image()
+    a = read_heightmap(write_image(tmp_path / "a.pgm", image))
+    b = read_heightmap(write_image(tmp_path / "a.png", image))
+    assert np.array_equal(a.wall_segments, b.wall_segments)
+    assert [d.center.tolist() for d in a.doors] == [d.center.tolist() for d in b.doors]
+
+
+def test_a_floor_without_doors_has_open_doorways(tmp_path: Path) -> None:
+    m = read_heightmap(write_image(tmp_path / "maze.pgm", hospital_image(doors=False)))
+    assert m.doors == ()
+    # The block of 30 x 20 px (columns 60-89, rows 60-79) is one closed outline of 4 walls.
+    corners = {_world(px, py, HOSPITAL_SHAPE) for px in (60, 89) for py in (60, 79)}
+    got = {(round(float(x), 9), round(float(y), 9)) for x, y in m.points}
+    assert {(round(x, 9), round(y, 9)) for x, y in corners} <= got

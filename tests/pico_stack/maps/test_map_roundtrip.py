@@ -30,10 +30,10 @@ from pico_stack.maps import (
     vector_map_to_json,
     waypoints_to_json,
 )
+from tests.pico_stack.maps.heightmap_support import hospital_image, write_image
 
 MAPS = Path(__file__).resolve().parents[3] / "maps"
 MAP_FILES = sorted(p for p in MAPS.glob("*.json") if p.name.count(".") == 1)
-MAP_FILES += sorted((MAPS / "heightmaps").iterdir())
 SCENARIOS = sorted(MAPS.glob("*.scenario.json"))
 
 
@@ -92,6 +92,17 @@ def assert_same_scenario(a: Scenario, b: Scenario) -> None:
 @pytest.mark.parametrize("path", MAP_FILES, ids=lambda p: p.name)
 def test_map_round_trip(path: Path) -> None:
     original = read_map(path)
+    text = vector_map_to_json(original)
+    rebuilt = parse_vector_map(text, source="map.json")
+    assert_same_map(original, rebuilt)
+    assert vector_map_to_json(rebuilt) == text, "writing is stable"
+
+
+@pytest.mark.parametrize("doors", [True, False])
+def test_drawn_heightmap_round_trips_as_course_json(tmp_path: Path, doors: bool) -> None:
+    path = write_image(tmp_path / "floor.pgm", hospital_image(doors=doors))
+    original = read_map(path)
+    assert len(original.doors) == (2 if doors else 0)
     text = vector_map_to_json(original)
     rebuilt = parse_vector_map(text, source="map.json")
     assert_same_map(original, rebuilt)

@@ -4,7 +4,6 @@ waypoint graph properties of the group 6 wiki)."""
 
 from __future__ import annotations
 
-import hashlib
 import math
 from pathlib import Path
 
@@ -33,7 +32,6 @@ MAPS = Path(__file__).resolve().parents[3] / "maps"
 JSON_FILES = sorted(MAPS.glob("*.json"))
 SCENARIOS = sorted(MAPS.glob("*.scenario.json"))
 ESCAPES = sorted(MAPS.glob("escape_*.scenario.json"))
-HEIGHTMAPS = sorted((MAPS / "heightmaps").iterdir())
 
 #: The seven cabinets hard-coded in the 2020 simulator (emc_simulator@d25f16a
 #: src/visualization.cpp), first edge = front, and the heading that faces each.
@@ -52,11 +50,11 @@ def test_the_expected_files_are_shipped() -> None:
     names = {p.name for p in JSON_FILES}
     assert {"hospital2019.json", "hospital2020.json", "hospital2020.waypoints.json"} <= names
     assert len(ESCAPES) >= 3
-    assert len(HEIGHTMAPS) == 4
+    assert not (MAPS / "heightmaps").exists(), "no copied heightmaps: tests draw their own"
     assert (MAPS / "README.md").is_file()
 
 
-@pytest.mark.parametrize("path", JSON_FILES + HEIGHTMAPS, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", JSON_FILES, ids=lambda p: p.name)
 def test_every_shipped_file_loads(path: Path) -> None:
     item = read_any(path)
     if path.name.endswith(".scenario.json"):
@@ -68,14 +66,33 @@ def test_every_shipped_file_loads(path: Path) -> None:
         assert item.walls.shape[0] > 0
 
 
-def test_the_2019_hospital_is_the_byte_exact_copy() -> None:
-    digest = hashlib.sha256((MAPS / "hospital2019.json").read_bytes()).hexdigest()
-    assert digest == "5465fa1c5a35068493150c12c778e5ca3075a23cb927f1265d29606886a06891"
-    m = read_map(MAPS / "hospital2019.json")
+def test_the_2019_hospital_has_the_published_figures_and_names_its_source() -> None:
+    path = MAPS / "hospital2019.json"
+    m = read_map(path)
     assert (m.points.shape[0], m.walls.shape[0], len(m.cabinets)) == (56, 40, 4)
+    assert m.bounds() == pytest.approx((0.0, 0.0, 6.7, 6.4))
     # 2019 cabinet 1 is the 2020 cabinet 3: front (0.6, 0.6) -> (0.2, 0.6), faced at -90°.
+    np.testing.assert_allclose(m.cabinets[1].polygon, CABINETS_2020[3][0])
     pose = m.cabinets[1].approach_pose()
     assert (pose.x, pose.y, pose.a) == pytest.approx((0.4, 0.8, -math.pi / 2))
+    # Written by our own map writer, with the source of its figures named in the file.
+    text = path.read_text()
+    assert text == vector_map_to_json_with_source(m, text)
+    assert "winsmen/emc2019 src/finalmap.json at 323d960dde2ad17a0b4aee3b46a876df68a04843" in text
+
+
+def vector_map_to_json_with_source(m: VectorMap, text: str) -> str:
+    """What our writer makes of ``m``, with the file's ``_source`` comment put back after the
+    name."""
+    import json
+
+    from pico_stack.maps._doc import dump_json
+    from pico_stack.maps.vector_json import vector_map_to_dict
+
+    d = vector_map_to_dict(m)
+    out: dict[str, object] = {"name": d.pop("name"), "_source": json.loads(text)["_source"]}
+    out.update(d)
+    return dump_json(out)
 
 
 # -- escape rooms ------------------------------------------------------------------------------
