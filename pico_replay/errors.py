@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pico_stack.errors import PicoError
 
-__all__ = ["LogError", "OutputExistsError", "PicoError", "SimError"]
+__all__ = ["BagTopicError", "LogError", "OutputExistsError", "PicoError", "SimError"]
 
 
 class SimError(PicoError):
@@ -19,3 +19,8 @@ class LogError(PicoError):
 
 class OutputExistsError(PicoError):
     """An output file exists and ``--force`` was not given."""
+
+
+class BagTopicError(PicoError):
+    """An import's topic options do not fit the bag: a named topic is missing or of the wrong
+    type, or several topics could serve one role (a usage error: exit 2)."""

@@ -19,6 +19,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+from rich.markup import escape
 
 from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
 
@@ -202,6 +203,24 @@ def _render(log: LogInfo) -> None:
         out.print(timeline)
 
 
+def _refuse_bag(path: Path) -> None:
+    """Exit 3 with one line suggesting ``pico import`` if ``path`` is a ROS bag, not a log."""
+    from pico_replay.errors import LogError
+    from pico_replay.log.bag_source import BagKind, bag_kind
+
+    try:
+        kind = bag_kind(path)
+    except LogError:
+        return  # not a bag either: the log reader says what is wrong with it
+    what = {BagKind.ros1: "a ROS 1 bag", BagKind.ros2: "a ROS 2 bag directory"}.get(kind)
+    if kind is BagKind.sqlite3:
+        what = "a rosbag2 sqlite3 file"
+    if what is not None:
+        raise fail(
+            f"{path}: {what}, not a pico log: convert it with `pico import {path} -o run.mcap`", 3
+        )
+
+
 @handle_errors
 def info(
     log: Annotated[Path, typer.Argument(help="Log file (.mcap, or a .mcap.part left by a crash).")],
@@ -210,6 +229,7 @@ def info(
     """Show a log's topics, run metadata, mission outcome and FSM timeline."""
     from pico_replay.log.info import log_info
 
+    _refuse_bag(log)
     result = log_info(log)
     if json_:
         sys.stdout.write(json.dumps(result.to_json(), sort_keys=False) + "\n")
@@ -217,7 +237,11 @@ def info(
         _render(result)
     summary = result.summary
     if not result.is_pico_log:
-        err_console.print(f"warning: {log}: not a pico log (no /pico/tick); try `pico import`")
+        err_console.print(
+            f"warning: {log}: not a pico log (no /pico/tick); convert it with "
+            f"`pico import {log} -o run.mcap`",
+            markup=False,
+        )
     if summary.incomplete:
         err_console.print(
             f"[yellow]warning:[/] {log}: {summary.problem}; recovered {summary.tick_count} ticks "
@@ -229,20 +253,53 @@ def info(
 @handle_errors
 def import_command(
     *,
-    bag: Annotated[Path, typer.Argument(help="ROS 1 .bag, ROS 2 bag directory or .mcap file.")],
+    bag: Annotated[
+        Path,
+        typer.Argument(help="ROS 1 .bag, ROS 2 bag directory (sqlite3 or MCAP) or .mcap file."),
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Log file to write (.mcap).")],
-    laser_topic: Annotated[str, typer.Option(help="LaserScan topic.")] = "/pico/laser",
-    odom_topic: Annotated[str, typer.Option(help="Odometry topic.")] = "/pico/odom",
-    cmd_topic: Annotated[str, typer.Option(help="Twist or TwistStamped topic.")] = "/pico/cmd_vel",
+    laser_topic: Annotated[
+        str | None,
+        typer.Option(help="LaserScan topic [default: the bag's one LaserScan topic, or /scan]."),
+    ] = None,
+    odom_topic: Annotated[
+        str | None,
+        typer.Option(
+            help="Odometry or tf topic [default: the bag's one Odometry topic, or /odom; "
+            "without one, odom -> base_link/base_footprint on /tf]."
+        ),
+    ] = None,
+    cmd_topic: Annotated[
+        str | None,
+        typer.Option(
+            help="Twist or TwistStamped topic [default: the bag's one such topic, or /cmd_vel]."
+        ),
+    ] = None,
     rate: Annotated[
         float | None,
-        typer.Option(min=0.1, max=1000.0, help="Tick rate in Hz (default: one tick per scan)."),
+        typer.Option(
+            min=0.1,
+            max=1000.0,
+            help="Tick rate in Hz [default: one tick per scan]; scans replaced by a newer one "
+            "between two ticks are dropped (and counted).",
+        ),
     ] = None,
     map_: Annotated[Path | None, typer.Option("--map", help="Map JSON to attach.")] = None,
     compression: Annotated[CompressionChoice, typer.Option()] = CompressionChoice.zstd,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing log.")] = False,
 ) -> None:
-    """Import a recorded ROS bag as a pico log (tick schedule rebuilt from arrival order)."""
+    """Import a recorded ROS bag as a pico log, the tick schedule rebuilt from arrival order.
+
+    The kind of bag is told by what is on disk (a folder with metadata.yaml is a ROS 2 bag,
+    whatever its name). Topics are chosen by type; without odometry or commands the ticks have
+    none (no odometry) or zero commands, with a warning.
+
+    Scans keep their stamp, angle_min, angle_increment, range_min, range_max and every range as
+    recorded (inf, NaN or 0 for no return). What changes: angle_max becomes angle_min + (N - 1)
+    x angle_increment, intensities are not kept, and the first scan's frame_id,
+    time_increment, scan_time and recorded angle_max go to the log's metadata (pico info shows
+    them), with the odometry's frame ids.
+    """
     from pico_replay.log.importer import import_bag
     from pico_replay.log.writer import Compression
 
@@ -265,8 +322,13 @@ def import_command(
         compression=Compression(compression.value),
     )
     for warning in result.warnings:
-        err_console.print(f"[yellow]warning:[/] {bag}: {warning}")
+        err_console.print(f"[yellow]warning:[/] {escape(f'{bag}: {warning}')}", markup=True)
+    for note in result.notes:
+        err_console.print(f"note: {bag}: {note}", markup=False)
+    read = result.read
+    topics = ", ".join(f"{role} {topic or 'none'}" for role, topic in result.topics.items())
     typer.echo(
-        f"{result.path}: {result.ticks} ticks from {result.scans} scans, "
-        f"{result.odometry} odometry and {result.commands} command messages"
+        f"{result.path}: {result.ticks} ticks written with {result.scans} scans, "
+        f"{result.odometry} odometry and {result.commands} commands (read {read['laser']} "
+        f"scans, {read['odom']} odometry and {read['cmd']} command messages; {topics})"
     )

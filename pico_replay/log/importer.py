@@ -1,28 +1,41 @@
 """Import a ROS bag (ROS 1 ``.bag``, ROS 2 bag directory with sqlite3 or MCAP storage, or a bare
 ``.mcap``) as a pico log, through ``rosbags.highlevel.AnyReader``.
 
-The tick schedule is rebuilt from arrival order (the bag's record time), the way ``emc::IO``
-hands messages to a control loop (emc_system 82144ae ``src/communication.cpp``: only the newest
-message since the previous read, older ones dropped):
+The kind of recording is told by what is on disk and the topics by their types
+(:mod:`pico_replay.log.bag_source`). The tick schedule is rebuilt from arrival order (the bag's
+record time), the way ``emc::IO`` hands messages to a control loop (emc_system 82144ae
+``src/communication.cpp``: only the newest message since the previous read, older ones dropped):
 
 * by default one tick per laser message, at its arrival time, with the newest odometry that
   arrived since the previous tick (``None`` if none did);
 * with ``rate_hz``, ticks every ``1/rate`` s from the first laser or odometry message, each with
-  the newest scan and the newest odometry since the previous tick.
+  the newest scan and the newest odometry since the previous tick: scans that a newer one
+  replaced before a tick are not written, and the result counts them.
 
 The command of a tick is the newest velocity command that arrived before the next tick: what the
 robot executed during that tick's interval (the last command is held; zero before the first).
-Scans are kept as recorded, whatever their beam count, angle range or inf/nan ranges; yaw is
-taken from the odometry quaternion as emc_system does, ``atan2(2(wz + xy), 1 - 2(y² + z²))``.
-Tick times are made strictly increasing by moving a tick that would share its predecessor's
-nanosecond one nanosecond later.
+Odometry is ``nav_msgs/Odometry`` or, without it, the ``odom`` → ``base_link`` (or
+``base_footprint``) transform on ``/tf``; yaw is taken from the quaternion as emc_system does,
+``atan2(2(wz + xy), 1 - 2(y² + z²))``. Tick times are made strictly increasing by moving a tick
+that would share its predecessor's nanosecond one nanosecond later.
+
+What a scan keeps: its stamp, ``angle_min``, ``angle_increment``, ``range_min``, ``range_max``
+and every range as recorded (float32; inf, NaN and 0 for no return stay as they are), whatever
+the beam count. What changes: the log's ``angle_max`` is ``angle_min + (N - 1) ·
+angle_increment`` (the beams' own last angle; a recorded value that differs is reported),
+``intensities`` are not kept, and ``frame_id``, ``time_increment``, ``scan_time`` and the
+recorded ``angle_max`` of the first scan go to the log's metadata (``laser_*`` keys, "varies"
+when later scans differ), with the odometry's frames (``odom_frame_id``,
+``odom_child_frame_id``).
 """
 
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+import math
+import sys
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
 
@@ -30,6 +43,16 @@ import numpy as np
 
 from pico_replay.errors import LogError
 from pico_replay.log import schema
+from pico_replay.log.bag_source import (
+    BASE_FRAMES,
+    ODOM_FRAME,
+    TF_TYPES,
+    BagKind,
+    Topics,
+    bag_kind,
+    choose_topics,
+    topic_table,
+)
 from pico_replay.log.codec import ns_from_stamp, yaw_from_quaternion
 from pico_replay.log.metadata import RunMetadata, Source
 from pico_replay.log.writer import Compression, LogWriter
@@ -38,62 +61,113 @@ from pico_stack.frames import Command, LaserScan, Odometry, Tick, Trace
 
 __all__ = ["ImportResult", "import_bag"]
 
-_LASER_TYPES: Final = ("sensor_msgs/msg/LaserScan",)
-_ODOM_TYPES: Final = ("nav_msgs/msg/Odometry",)
-_CMD_TYPES: Final = ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped")
+_TWIST_STAMPED: Final = "geometry_msgs/msg/TwistStamped"
+
+if sys.platform == "win32":  # pragma: no cover - the tool runs on Linux
+    from pathlib import WindowsPath as _ConcretePath
+else:
+    from pathlib import PosixPath as _ConcretePath
+
+
+def _path_for(path: Path, kind: BagKind) -> Path:
+    """``path`` with the suffix ``rosbags`` picks the reader of ``kind`` by (it reads nothing
+    else of the name), so that a ROS 2 directory named ``x.bag`` opens as ROS 2."""
+
+    class _Named(_ConcretePath):
+        @property
+        def suffix(self) -> str:
+            return kind.value
+
+    return _Named(path)
 
 
 @dataclass(frozen=True, slots=True)
 class ImportResult:
-    """What an import wrote: the log, its tick count, how many input messages it used."""
+    """What an import wrote: the log, its ticks and the messages it wrote (``scans``,
+    ``odometry``: ticks that carry one; ``commands``: command messages some tick executes), what
+    it read (``read``: per role), the topics it used, warnings and notes."""
 
     path: Path
     ticks: int
     scans: int
     odometry: int
     commands: int
+    read: dict[str, int]
+    topics: dict[str, str | None]
     warnings: tuple[str, ...]
-
-
-@dataclass(slots=True)
-class _Pending:
-    """A tick whose command is not known until the next tick starts."""
-
-    index: int
-    t_ns: int
-    laser: LaserScan | None
-    odom: Odometry | None
+    notes: tuple[str, ...]
 
 
 def _describe(err: BaseException) -> str:
-    text = str(err).strip().splitlines()[0] if str(err).strip() else ""
-    name = type(err).__name__
     if isinstance(err, AssertionError):
         return "malformed bag index (AssertionError)"
+    text = str(err).strip().splitlines()[0] if str(err).strip() else ""
+    name = type(err).__name__
     return f"{text} ({name})" if text else name
 
 
-def _open_error(source: Path, err: BaseException) -> LogError:
-    if source.is_file():
-        with source.open("rb") as f:
-            head = f.read(15)
-        if head.startswith(b"#ROSRECORD V1.2"):
-            return LogError(f"{source}: ROS bag format V1.2 is not supported (only V2.0)")
-    return LogError(f"{source}: cannot read bag: {_describe(err)}")
+@dataclass(slots=True)
+class _Kept:
+    """The first value of a scan or odometry field that the log does not carry per message,
+    and whether a later message differed."""
+
+    values: dict[str, str] = field(default_factory=dict)
+    varies: set[str] = field(default_factory=set)
+
+    def see(self, key: str, value: str) -> None:
+        first = self.values.setdefault(key, value)
+        if first != value:
+            self.varies.add(key)
+
+    def metadata(self) -> dict[str, str]:
+        return {
+            k: f"{v} (first message; later ones differ)" if k in self.varies else v
+            for k, v in sorted(self.values.items())
+        }
 
 
-def _scan(msg: Any, t_ns: int) -> LaserScan:
+@dataclass(slots=True)
+class _Stats:
+    read: dict[str, int] = field(default_factory=lambda: {"laser": 0, "odom": 0, "cmd": 0})
+    kept: _Kept = field(default_factory=_Kept)
+    angle_max_mismatch: int = 0
+    first_mismatch: tuple[float, float, int] | None = None
+    intensities: int = 0
+    tf_child: str | None = None
+
+
+def _scan(msg: Any, t_ns: int, stats: _Stats) -> LaserScan:
+    ranges = np.asarray(msg.ranges, dtype=np.float32)
+    angle_min, increment = float(msg.angle_min), float(msg.angle_increment)
+    angle_max = float(msg.angle_max)
+    n = ranges.size
+    beams_max = angle_min + max(n - 1, 0) * increment
+    if n > 1 and not abs(angle_max - beams_max) <= abs(increment) / 2:
+        stats.angle_max_mismatch += 1
+        if stats.first_mismatch is None:
+            stats.first_mismatch = (angle_max, beams_max, n)
+    kept = stats.kept
+    kept.see("laser_frame_id", str(msg.header.frame_id))
+    kept.see("laser_time_increment_s", repr(float(msg.time_increment)))
+    kept.see("laser_scan_time_s", repr(float(msg.scan_time)))
+    kept.see("laser_angle_max_recorded", repr(angle_max))
+    kept.see("laser_beams", str(n))
+    n_int = len(msg.intensities)
+    kept.see("laser_intensities", f"{n_int} per scan, not kept" if n_int else "none")
+    stats.intensities += n_int > 0
     return LaserScan(
         t_ns=t_ns,
-        angle_min=float(msg.angle_min),
-        angle_increment=float(msg.angle_increment),
+        angle_min=angle_min,
+        angle_increment=increment,
         range_min=float(msg.range_min),
         range_max=float(msg.range_max),
-        ranges=np.asarray(msg.ranges, dtype=np.float32),
+        ranges=ranges,
     )
 
 
-def _odometry(msg: Any) -> Odometry:
+def _odometry(msg: Any, stats: _Stats) -> Odometry:
+    stats.kept.see("odom_frame_id", str(msg.header.frame_id))
+    stats.kept.see("odom_child_frame_id", str(msg.child_frame_id))
     pose = msg.pose.pose
     return Odometry(
         t_ns=ns_from_stamp(msg.header.stamp),
@@ -103,81 +177,80 @@ def _odometry(msg: Any) -> Odometry:
     )
 
 
+def _tf_odometry(msg: Any, stats: _Stats) -> Odometry | None:
+    """The newest ``odom`` → base transform in a TFMessage, as odometry (``None``: none)."""
+    found: Odometry | None = None
+    for transform in msg.transforms:
+        parent = str(transform.header.frame_id).lstrip("/")
+        child = str(transform.child_frame_id).lstrip("/")
+        if parent != ODOM_FRAME or child not in BASE_FRAMES:
+            continue
+        if stats.tf_child is None:
+            stats.tf_child = child
+            stats.kept.see("odom_frame_id", parent)
+            stats.kept.see("odom_child_frame_id", child)
+        if child != stats.tf_child:
+            continue  # one base frame for the whole run: the first one seen
+        t, q = transform.transform.translation, transform.transform.rotation
+        found = Odometry(
+            t_ns=ns_from_stamp(transform.header.stamp),
+            x=float(t.x),
+            y=float(t.y),
+            a=yaw_from_quaternion(q),
+        )
+    return found
+
+
 def _command(msg: Any, msgtype: str) -> Command:
-    twist = msg.twist if msgtype == "geometry_msgs/msg/TwistStamped" else msg
+    twist = msg.twist if msgtype == _TWIST_STAMPED else msg
     return Command(float(twist.linear.x), float(twist.linear.y), float(twist.angular.z))
-
-
-def _topic_list(reader: Any) -> str:
-    items = sorted((topic, info.msgtype) for topic, info in reader.topics.items())
-    return ", ".join(f"{topic} ({msgtype})" for topic, msgtype in items) or "none"
-
-
-def _connections(
-    reader: Any, source: Path, topic: str, role: str, types: Sequence[str], *, required: bool
-) -> list[Any]:
-    connections = [c for c in reader.connections if c.topic == topic]
-    if not connections:
-        if required:
-            raise LogError(
-                f"{source}: no {role} topic {topic} (topics: {_topic_list(reader)}); "
-                f"choose one with --{role}-topic"
-            )
-        return []
-    for connection in connections:
-        if connection.msgtype not in types:
-            raise LogError(
-                f"{source}: {role} topic {topic} has type {connection.msgtype}, "
-                f"expected {' or '.join(types)}"
-            )
-    if required and sum(c.msgcount for c in connections) == 0:
-        raise LogError(f"{source}: {role} topic {topic} has no messages")
-    return connections
 
 
 def import_bag(
     source: Path,
     out: Path,
     *,
-    laser_topic: str = schema.LASER,
-    odom_topic: str = schema.ODOM,
-    cmd_topic: str = schema.CMD_VEL,
+    laser_topic: str | None = None,
+    odom_topic: str | None = None,
+    cmd_topic: str | None = None,
     rate_hz: float | None = None,
     map_json: bytes | None = None,
     force: bool = False,
     compression: Compression = Compression.zstd,
     progress: Callable[[int, int], None] | None = None,
 ) -> ImportResult:
-    """Convert the bag at ``source`` into the pico log ``out``; see the module doc for the schedule.
+    """Convert the bag at ``source`` into the pico log ``out``; see the module doc for the
+    schedule and what a scan keeps.
 
-    Laser and odometry topics are required, the command topic is optional (commands are zero
-    without it, with a warning). ``progress(done, total)`` is called with message counts.
-    Raises :class:`LogError` (one line, naming the file) for unreadable bags and missing topics.
+    A topic left ``None`` is chosen by type (:func:`~pico_replay.log.bag_source.choose_topics`);
+    a laser topic with messages is required, odometry and commands are optional (with a
+    warning). ``progress(done, total)`` is called with message counts. Raises
+    :class:`LogError` (exit 3) for unreadable bags and a missing laser, and
+    :class:`~pico_replay.errors.BagTopicError` (exit 2) for topic options that do not fit.
     """
     from rosbags.highlevel import AnyReader  # heavy; only importing needs it
 
     source = Path(source)
-    if not source.exists():
-        raise LogError(f"{source}: no such file or directory")
-    if source.is_dir() and not (source / "metadata.yaml").exists():
-        raise LogError(
-            f"{source}: bag directory has no metadata.yaml (`ros2 bag reindex` can rebuild it)"
-        )
-    if rate_hz is not None and not rate_hz > 0:
+    kind = bag_kind(source)
+    if rate_hz is not None and not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ValueError(f"rate_hz must be positive, got {rate_hz}")
+    with contextlib.suppress(OSError):
+        if Path(out).resolve() == source.resolve():
+            raise LogError(f"{out}: is the input bag; choose another output")
     try:
-        reader = AnyReader([source], default_typestore=schema.typestore())
+        reader = AnyReader([_path_for(source, kind)], default_typestore=schema.typestore())
         reader.open()
     except Exception as err:  # any failure to open a foreign file is a bad input
-        raise _open_error(source, err) from err
+        raise LogError(f"{source}: cannot read bag: {_describe(err)}") from err
     try:
+        topics = choose_topics(
+            topic_table(reader), source, laser=laser_topic, odom=odom_topic, cmd=cmd_topic
+        )
         return _convert(
             reader,
             source,
             out,
-            laser_topic=laser_topic,
-            odom_topic=odom_topic,
-            cmd_topic=cmd_topic,
+            topics,
             rate_hz=rate_hz,
             map_json=map_json,
             force=force,
@@ -193,41 +266,25 @@ def _convert(
     reader: Any,
     source: Path,
     out: Path,
+    topics: Topics,
     *,
-    laser_topic: str,
-    odom_topic: str,
-    cmd_topic: str,
     rate_hz: float | None,
     map_json: bytes | None,
     force: bool,
     compression: Compression,
     progress: Callable[[int, int], None] | None,
 ) -> ImportResult:
-    laser_conns = _connections(reader, source, laser_topic, "laser", _LASER_TYPES, required=True)
-    odom_conns = _connections(reader, source, odom_topic, "odom", _ODOM_TYPES, required=True)
-    cmd_conns = _connections(reader, source, cmd_topic, "cmd", _CMD_TYPES, required=False)
-    warnings: list[str] = []
-    if not cmd_conns:
-        warnings.append(f"no command topic {cmd_topic}: the ticks' commands are zero")
-    roles = {c.id: "laser" for c in laser_conns}
-    roles.update({c.id: "odom" for c in odom_conns})
-    roles.update({c.id: "cmd" for c in cmd_conns})
-    connections = [*laser_conns, *odom_conns, *cmd_conns]
+    roles: dict[int, str] = {}
+    for role, choice in (("laser", topics.laser), ("odom", topics.odom), ("cmd", topics.cmd)):
+        for c in reader.connections:
+            if choice.topic is not None and c.topic == choice.topic:
+                roles[c.id] = role
+    connections = [c for c in reader.connections if c.id in roles]
     total = sum(c.msgcount for c in connections)
+    stats = _Stats()
     schedule = "one tick per scan" if rate_hz is None else f"{rate_hz:g} Hz"
-    metadata = RunMetadata(
-        source=Source.bag,
-        extra={
-            "imported_from": source.name,
-            "laser_topic": laser_topic,
-            "odom_topic": odom_topic,
-            "cmd_topic": cmd_topic,
-            "tick_schedule": schedule,
-        },
-    )
-    attachments = {"map.json": map_json} if map_json is not None else {}
 
-    def messages() -> Iterator[tuple[str, int, Any, str]]:
+    def messages() -> Iterator[tuple[str, int, Any]]:
         done = 0
         try:
             for connection, t_ns, raw in reader.messages(connections=connections):
@@ -235,7 +292,18 @@ def _convert(
                 done += 1
                 if progress is not None and done % 256 == 0:
                     progress(done, total)
-                yield roles[connection.id], t_ns, msg, connection.msgtype
+                role = roles[connection.id]
+                stats.read[role] += 1
+                if role == "laser":
+                    yield role, t_ns, _scan(msg, ns_from_stamp(msg.header.stamp), stats)
+                elif role == "cmd":
+                    yield role, t_ns, _command(msg, connection.msgtype)
+                elif connection.msgtype in TF_TYPES:
+                    odom = _tf_odometry(msg, stats)
+                    if odom is not None:
+                        yield role, t_ns, odom
+                else:
+                    yield role, t_ns, _odometry(msg, stats)
         except LogError:
             raise
         except Exception as err:  # a damaged foreign file
@@ -243,35 +311,104 @@ def _convert(
         if progress is not None:
             progress(done, total)
 
-    counts = {"laser": 0, "odom": 0, "cmd": 0}
+    written = {"laser": 0, "odom": 0}
+    commands_used: set[int] = set()
+    attachments = {"map.json": map_json} if map_json is not None else {}
+    # The metadata is known only once every message was read; the writer takes it up front, so
+    # the records are converted first (they are small next to the bag) and written after.
+    records = list(_schedule(messages(), rate_hz, written, commands_used))
+    warnings = list(topics.warnings)
+    warnings += _read_warnings(topics, stats, written, rate_hz)
+    if not records:
+        raise LogError(f"{source}: no ticks: the laser topic {topics.laser.topic} has no messages")
+    extra = {
+        "imported_from": source.name,
+        "laser_topic": topics.laser.topic or "none",
+        "odom_topic": topics.odom.topic or "none",
+        "cmd_topic": topics.cmd.topic or "none",
+        "tick_schedule": schedule,
+        **stats.kept.metadata(),
+    }
     writer = LogWriter(
-        out, metadata=metadata, attachments=attachments, force=force, compression=compression
+        out,
+        metadata=RunMetadata(source=Source.bag, extra=extra),
+        attachments=attachments,
+        force=force,
+        compression=compression,
     )
     try:
-        ticks = _schedule(messages(), rate_hz, counts)
-        for record in ticks:
+        for record in records:
             writer.write_tick(record)
-        if writer.tick_count == 0:
-            raise LogError(f"{source}: no ticks: the laser topic {laser_topic} has no messages")
         path = writer.close()
     except BaseException:
         writer.discard()
         raise
+    not_kept = (
+        f"; intensities of {stats.intensities} scans are not kept" if stats.intensities else ""
+    )
+    notes = [
+        "the first scan's frame_id, time_increment, scan_time and recorded angle_max are in the "
+        f"log's metadata; its angle_max is angle_min + (beams - 1) · angle_increment{not_kept}"
+    ]
     return ImportResult(
         path=path,
-        ticks=writer.tick_count,
-        scans=counts["laser"],
-        odometry=counts["odom"],
-        commands=counts["cmd"],
+        ticks=len(records),
+        scans=written["laser"],
+        odometry=written["odom"],
+        commands=len(commands_used),
+        read=dict(stats.read),
+        topics={"laser": topics.laser.topic, "odom": topics.odom.topic, "cmd": topics.cmd.topic},
         warnings=tuple(warnings),
+        notes=tuple(notes),
     )
 
 
+def _read_warnings(
+    topics: Topics, stats: _Stats, written: dict[str, int], rate_hz: float | None
+) -> list[str]:
+    out = []
+    if topics.odom.how == "tf" and stats.tf_child is None:
+        out.append(
+            f"{topics.odom.topic} has no {ODOM_FRAME} → {' or '.join(BASE_FRAMES)} transform: "
+            "the ticks have no odometry"
+        )
+    dropped = stats.read["laser"] - written["laser"]
+    if dropped:
+        out.append(
+            f"--rate {rate_hz:g}: {dropped} of {stats.read['laser']} scans were replaced by a "
+            "newer one before a tick and are not in the log"
+        )
+    if stats.first_mismatch is not None:
+        recorded, beams, n = stats.first_mismatch
+        out.append(
+            f"{stats.angle_max_mismatch} scans record an angle_max that their beams do not reach "
+            f"(first: {recorded:.4f} rad recorded, {beams:.4f} rad for {n} beams at "
+            "angle_min + i · angle_increment); the log keeps angle_min and angle_increment"
+        )
+    return out
+
+
+@dataclass(slots=True)
+class _Pending:
+    """A tick whose command is not known until the next tick starts."""
+
+    index: int
+    t_ns: int
+    laser: LaserScan | None
+    odom: Odometry | None
+
+
 def _schedule(
-    messages: Iterator[tuple[str, int, Any, str]], rate_hz: float | None, counts: dict[str, int]
+    messages: Iterator[tuple[str, int, Any]],
+    rate_hz: float | None,
+    written: dict[str, int],
+    commands_used: set[int],
 ) -> Iterator[TickRecord]:
-    """Turn arrival-ordered ``(role, arrival_ns, message, msgtype)`` into tick records."""
+    """Turn arrival-ordered ``(role, arrival_ns, frame)`` into tick records, counting the scans
+    and odometry the ticks carry (``written``) and the command messages they execute."""
     command = Command()
+    command_id: int | None = None
+    commands_seen = 0
     pending: _Pending | None = None
     laser: LaserScan | None = None
     odom: Odometry | None = None
@@ -280,18 +417,27 @@ def _schedule(
     period_ns = None if rate_hz is None else max(1, round(1e9 / rate_hz))
     next_tick_ns: int | None = None
 
+    def finish(p: _Pending) -> TickRecord:
+        if command_id is not None:
+            commands_used.add(command_id)
+        return TickRecord(
+            tick=Tick(p.index, p.t_ns, p.laser, p.odom), command=command, trace=Trace()
+        )
+
     def start_tick(t_ns: int) -> Iterator[TickRecord]:
         nonlocal pending, laser, odom, index, last_t
         if last_t is not None and t_ns <= last_t:
             t_ns = last_t + 1
         if pending is not None:
-            yield _record(pending, command)
+            yield finish(pending)
         pending = _Pending(index, t_ns, laser, odom)
+        written["laser"] += laser is not None
+        written["odom"] += odom is not None
         laser = odom = None
         index += 1
         last_t = t_ns
 
-    for role, arrival_ns, msg, msgtype in messages:
+    for role, arrival_ns, frame in messages:
         if period_ns is not None:
             if next_tick_ns is None and role != "cmd":
                 next_tick_ns = arrival_ns
@@ -300,25 +446,15 @@ def _schedule(
                 yield from start_tick(next_tick_ns)
                 next_tick_ns += period_ns
         if role == "laser":
-            counts["laser"] += 1
-            laser = _scan(msg, ns_from_stamp(msg.header.stamp))
+            laser = frame
             if period_ns is None:
                 yield from start_tick(arrival_ns)
         elif role == "odom":
-            counts["odom"] += 1
-            odom = _odometry(msg)
+            odom = frame
         else:
-            counts["cmd"] += 1
-            command = _command(msg, msgtype)
+            command, command_id = frame, commands_seen
+            commands_seen += 1
     if period_ns is not None and next_tick_ns is not None and (laser or odom):
         yield from start_tick(next_tick_ns)
     if pending is not None:
-        yield _record(pending, command)
-
-
-def _record(pending: _Pending, command: Command) -> TickRecord:
-    return TickRecord(
-        tick=Tick(pending.index, pending.t_ns, pending.laser, pending.odom),
-        command=command,
-        trace=Trace(),
-    )
+        yield finish(pending)

@@ -15,12 +15,20 @@ from typer.testing import CliRunner
 
 from pico_replay.cli import app
 from pico_replay.log.writer import part_path
+from tests.pico_replay.log.bag_support import (
+    Kind,
+    Messages,
+    break_ros1_index,
+    drive,
+    legacy_v12,
+    truncate,
+    write,
+)
 from tests.pico_replay.log.log_support import synthetic_records, write_log
 
 ROOT = Path(__file__).parents[3]
 SCENARIO = ROOT / "maps" / "escape_basic.scenario.json"
 FAILURE_SCENARIO = ROOT / "maps" / "escape_failure2020" / "min_line_length_50.scenario.json"
-LOGS = ROOT / "tests" / "data" / "logs"
 runner = CliRunner()
 
 INFO_KEYS = {"duration_s", "source", "seed", "stack", "topics", "outcome", "fsm"}
@@ -166,24 +174,22 @@ def test_sigkilled_record_is_recovered_by_info(tmp_path: Path) -> None:
     assert info["outcome"]["escaped"] is False
 
 
-def test_import_real_log_then_info(tmp_path: Path) -> None:
-    out = tmp_path / "neato.mcap"
-    bag = LOGS / "ros1" / "comprobo18_yycho__test_drive.bag"
-    args = [
-        "import",
-        str(bag),
-        "-o",
-        str(out),
-        "--laser-topic",
-        "/scan",
-        "--odom-topic",
-        "/odom",
-        "--cmd-topic",
-        "/cmd_vel",
-    ]
-    result = runner.invoke(app, args)
+def _bag(tmp_path: Path, kind: Kind = Kind.ros1) -> Path:
+    m = Messages(ros1=kind is Kind.ros1)
+    name = {"ros1": "run.bag", "mcap": "run.mcap"}.get(kind.value, "run")
+    return write(tmp_path / name, kind, m, drive(m))
+
+
+def test_import_picks_topics_by_type_then_info_and_replay(tmp_path: Path) -> None:
+    out = tmp_path / "run.mcap"
+    bag = _bag(tmp_path)
+    result = runner.invoke(app, ["import", str(bag), "-o", str(out)])
     assert result.exit_code == 0, result.output
-    assert "60 ticks" in result.stdout
+    assert result.stdout.splitlines() == [
+        f"{out}: 3 ticks written with 3 scans, 2 odometry and 2 commands (read 3 scans, 3 "
+        "odometry and 3 command messages; laser /scan, odom /odom, cmd /cmd_vel)"
+    ]
+    assert "warning" not in result.stderr
     result = runner.invoke(app, ["info", str(out), "--json"])
     assert result.exit_code == 0
     data = json.loads(result.stdout)
@@ -195,52 +201,92 @@ def test_import_real_log_then_info(tmp_path: Path) -> None:
     assert data["outcome"]["collisions"] is None
     assert data["outcome"]["time_s"] == pytest.approx(data["duration_s"])
     assert data["fsm"] == []
+    assert data["topics"]["/pico/tick"]["count"] == 3
+    text = runner.invoke(app, ["info", str(out)]).stdout
+    assert "laser_frame_id laser" in text
+    replayed = tmp_path / "replayed.mcap"
+    result = runner.invoke(app, ["replay", str(out), "--stack", "escape", "-o", str(replayed)])
+    assert result.exit_code == 0, result.output
+    assert replayed.exists()
 
 
-def test_import_ros2_sqlite_at_a_fixed_rate_with_a_map(tmp_path: Path) -> None:
+def test_import_ros2_directory_named_bag_at_a_fixed_rate_with_a_map(tmp_path: Path) -> None:
     out = tmp_path / "wall.mcap"
-    bag = LOGS / "ros2" / "comprobo23_matsoukas__wall_follower"
-    args = [
-        "import",
-        str(bag),
-        "-o",
-        str(out),
-        "--laser-topic",
-        "/scan",
-        "--odom-topic",
-        "/odom",
-        "--cmd-topic",
-        "/cmd_vel",
-        "--rate",
-        "10",
-        "--map",
-        str(ROOT / "maps" / "escape_basic.json"),
-    ]
+    bag = _bag(tmp_path, Kind.sqlite3).rename(tmp_path / "wall.bag")
+    map_json = ROOT / "maps" / "escape_basic.json"
+    args = ["import", str(bag), "-o", str(out), "--rate", "4", "--map", str(map_json)]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
+    assert "--rate 4: 2 of 3 scans were replaced by a newer one" in result.stderr
+    assert "2 ticks written with 1 scans" in result.stdout
     data = json.loads(runner.invoke(app, ["info", str(out), "--json"]).stdout)
-    assert data["topics"]["/pico/tick"]["rate_hz"] == pytest.approx(10.0)
+    assert data["topics"]["/pico/tick"]["rate_hz"] == pytest.approx(4.0)
     assert data["attachments"] == ["map.json"]
 
 
-def test_import_missing_topic_and_malformed_bags_exit_3(tmp_path: Path) -> None:
+def test_import_without_odometry_or_commands_warns(tmp_path: Path) -> None:
+    m = Messages(ros1=True)
+    plan = [x for x in drive(m) if x.topic == "/scan"]
+    bag = write(tmp_path / "scans.bag", Kind.ros1, m, plan)
+    result = runner.invoke(app, ["import", str(bag), "-o", str(tmp_path / "o.mcap")])
+    assert result.exit_code == 0, result.output
+    warnings = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+    assert len(warnings) == 2
+    assert "the ticks have no odometry" in warnings[0]
+    assert "the ticks' commands are zero" in warnings[1]
+
+
+def test_import_bad_inputs_are_one_line_and_exit_2_or_3(tmp_path: Path) -> None:
     out = str(tmp_path / "x.mcap")
-    result = runner.invoke(app, ["import", str(LOGS / "ros1" / "fuse__turtlebot3.bag"), "-o", out])
-    assert result.exit_code == 3
-    assert "no laser topic /pico/laser" in result.stderr
-    assert "/scan" in result.stderr
-    for bag in (
-        "rosbagjs__empty-file.bag",
-        "ccny_scan_tools_sparsifier__demo.bag",
-        "ccny_scan_tools__demo.bag",
-        "rosbag2__reindex_multiple_files_mcap",
-    ):
-        result = runner.invoke(
-            app, ["import", str(LOGS / "malformed" / bag), "-o", out, "--laser-topic", "/scan"]
-        )
-        assert result.exit_code == 3, bag
+    bag = _bag(tmp_path)
+    empty = tmp_path / "empty.bag"
+    empty.write_bytes(b"")
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    for sub in ("cut", "broken"):
+        (tmp_path / sub).mkdir()
+    truncated = truncate(_bag(tmp_path / "cut", Kind.mcap), 0.5)
+    cases = [
+        ([str(tmp_path / "missing.bag")], 3, "no such file or directory"),
+        ([str(folder)], 3, "not a ROS 2 bag directory"),
+        ([str(empty)], 3, "empty file"),
+        ([str(legacy_v12(tmp_path / "v12.bag"))], 3, "V1.2 is not supported"),
+        ([str(break_ros1_index(_bag(tmp_path / "broken")))], 3, "malformed bag index"),
+        ([str(truncated)], 3, str(truncated)),
+        ([str(bag), "--laser-topic", "/nope"], 2, "no topic /nope (--laser-topic)"),
+        ([str(bag), "--cmd-topic", "/scan"], 2, "--cmd-topic /scan has type"),
+        ([str(bag), "--rate", "0"], 2, "--rate"),
+    ]
+    for args, code, what in cases:
+        result = runner.invoke(app, ["import", *args, "-o", out])
+        assert result.exit_code == code, (args, result.output)
         assert "Traceback" not in result.output
-        assert bag in result.stderr
+        lines = result.stderr.strip().splitlines()
+        if code == 3:
+            assert len(lines) == 1, lines
+        assert what in result.stderr, (args, result.stderr)
+        assert not Path(out).exists()
+
+
+@pytest.mark.parametrize(
+    ("kind", "what"), [(Kind.ros1, "a ROS 1 bag"), (Kind.sqlite3, "a ROS 2 bag directory")]
+)
+def test_info_on_a_bag_suggests_import(tmp_path: Path, kind: Kind, what: str) -> None:
+    bag = _bag(tmp_path, kind)
+    result = runner.invoke(app, ["info", str(bag)])
+    assert result.exit_code == 3
+    assert result.stderr.splitlines() == [
+        f"error: {bag}: {what}, not a pico log: convert it with `pico import {bag} -o run.mcap`"
+    ]
+    assert result.stdout == ""
+
+
+def test_info_on_a_foreign_mcap_lists_it_and_suggests_import(tmp_path: Path) -> None:
+    bag = _bag(tmp_path, Kind.mcap)
+    result = runner.invoke(app, ["info", str(bag)])
+    assert result.exit_code == 0
+    assert "/scan" in result.stdout
+    assert f"convert it with `pico import {bag} -o run.mcap`" in result.stderr
 
 
 def test_ctrl_c_ends_record_with_a_finished_log(tmp_path: Path) -> None:
