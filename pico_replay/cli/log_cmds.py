@@ -260,19 +260,19 @@ def import_command(
     out: Annotated[Path, typer.Option("--out", "-o", help="Log file to write (.mcap).")],
     laser_topic: Annotated[
         str | None,
-        typer.Option(help="LaserScan topic [default: the bag's one LaserScan topic, or /scan]."),
+        typer.Option(help="LaserScan topic (default: the bag's one LaserScan topic, or /scan)."),
     ] = None,
     odom_topic: Annotated[
         str | None,
         typer.Option(
-            help="Odometry or tf topic [default: the bag's one Odometry topic, or /odom; "
-            "without one, odom -> base_link/base_footprint on /tf]."
+            help="Odometry or tf topic (default: the bag's one Odometry topic, or /odom; "
+            "without one, odom -> base_link/base_footprint on /tf)."
         ),
     ] = None,
     cmd_topic: Annotated[
         str | None,
         typer.Option(
-            help="Twist or TwistStamped topic [default: the bag's one such topic, or /cmd_vel]."
+            help="Twist or TwistStamped topic (default: the bag's one such topic, or /cmd_vel)."
         ),
     ] = None,
     rate: Annotated[
@@ -280,7 +280,7 @@ def import_command(
         typer.Option(
             min=0.1,
             max=1000.0,
-            help="Tick rate in Hz [default: one tick per scan]; scans replaced by a newer one "
+            help="Tick rate in Hz (default: one tick per scan); scans replaced by a newer one "
             "between two ticks are dropped (and counted).",
         ),
     ] = None,

@@ -317,3 +317,16 @@ def test_ctrl_c_ends_record_with_a_finished_log(tmp_path: Path) -> None:
     assert info["incomplete"] is False
     assert info["interrupted"] is True
     assert info["ticks"] > 0
+
+
+def test_import_help_says_what_changes_in_a_scan() -> None:
+    result = runner.invoke(app, ["import", "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0
+    text = " ".join(result.stdout.split())
+    assert "angle_max becomes angle_min + (N - 1) x angle_increment" in text
+    assert "intensities are not kept" in text
+    assert (
+        "frame_id, time_increment, scan_time and recorded angle_max go to the log's metadata"
+        in text
+    )
+    assert "(default: the bag's one LaserScan topic, or /scan)" in text
