@@ -321,3 +321,37 @@ def legacy_v12(path: Path) -> Path:
     """A file that starts like a pre-2010 ``#ROSRECORD V1.2`` bag."""
     path.write_bytes(b"#ROSRECORD V1.2\n" + b"\x00" * 64)
     return path
+
+
+def robot_run(m: Messages, scans: int, *, beams: int = 361, hz: float = 5.0) -> list[Msg]:
+    """``scans`` seconds/``hz`` of a Neato-like robot driving forward in a 4 × 4 m room:
+    ``beams`` beams over −π…π (first and last overlap) with 0.0 for no return beyond 3.5 m,
+    odometry at 1.5 × the scan rate and a velocity command every other scan."""
+    period = round(1e9 / hz)
+    angles = -math.pi + np.arange(beams) * (2 * math.pi / (beams - 1))
+    plan = []
+    for k in range(scans):
+        t = (k + 1) * period
+        x = -1.0 + 0.05 * k / hz
+        # distance from (x, 0) to the walls |x| = 2, |y| = 2 along each beam
+        c, s = np.cos(angles), np.sin(angles)
+        with np.errstate(divide="ignore"):
+            tx = np.where(c > 0, (2 - x) / c, np.where(c < 0, (-2 - x) / c, np.inf))
+            ty = np.where(s != 0, 2 / np.abs(s), np.inf)
+        ranges = np.minimum(tx, ty).astype(np.float32)
+        ranges[ranges > 3.5] = 0.0
+        plan.append(
+            Msg(
+                t,
+                "/scan",
+                LASER,
+                m.scan(t, ranges, angle_min=-math.pi, angle_increment=2 * math.pi / (beams - 1)),
+            )
+        )
+        plan.append(Msg(t + period // 3, "/odom", ODOM, m.odom(t + period // 3, x, 0.0, 0.0)))
+        if k % 2 == 0:
+            plan.append(Msg(t + period // 2, "/cmd_vel", TWIST, m.twist(0.25, 0.0)))
+        plan.append(
+            Msg(t + 2 * period // 3, "/odom", ODOM, m.odom(t + 2 * period // 3, x, 0.0, 0.0))
+        )
+    return plan

@@ -115,8 +115,12 @@ def test_corrupted_chunk_is_one_line(tmp_path: Path, good_log: tuple[Path, list]
     _one_line(info.value, path)
 
 
-def test_a_log_without_ticks_says_which_topic_is_missing() -> None:
-    path = Path(__file__).parents[2] / "data" / "logs" / "mcap" / "rosbag2__talker.mcap"
+def test_a_log_without_ticks_says_which_topic_is_missing(tmp_path: Path) -> None:
+    from tests.pico_replay.log.bag_support import STRING, Kind, Messages, Msg, write
+
+    m = Messages(ros1=False)
+    plan = [Msg(k * 10**8, "/topic", STRING, m.string(f"hello {k}")) for k in range(10)]
+    path = write(tmp_path / "talker.mcap", Kind.mcap, m, plan)  # a ROS 2 MCAP, not a pico log
     with LogReader(path) as reader:
         assert "/topic" in reader.summary().topics
         with pytest.raises(LogError, match="has no topic /pico/tick"):

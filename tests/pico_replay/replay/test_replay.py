@@ -216,16 +216,12 @@ def test_view_writes_a_single_run_recording(escape_log: Path, tmp_path: Path) ->
 
 def test_an_imported_robot_log_replays_through_a_named_stack(tmp_path: Path) -> None:
     from pico_replay.log.importer import import_bag
+    from tests.pico_replay.log.bag_support import Kind, Messages, robot_run, write
 
-    bag = Path(__file__).resolve().parents[2] / "data" / "logs" / "ros1"
+    m = Messages(ros1=True)
+    bag = write(tmp_path / "robot.bag", Kind.ros1, m, robot_run(m, 60))
     log = tmp_path / "robot.mcap"
-    import_bag(
-        bag / "comprobo18_yycho__test_drive.bag",
-        log,
-        laser_topic="/scan",
-        odom_topic="/odom",
-        cmd_topic="/cmd_vel",
-    )
+    import_bag(bag, log)
     code, _, err = _cli("replay", str(log), "--diff")
     assert code == 2
     assert "--stack" in err
