@@ -41,7 +41,7 @@ from typing import Any, Final
 
 import numpy as np
 
-from pico_replay.errors import LogError
+from pico_replay.errors import LogError, OutputExistsError
 from pico_replay.log import schema
 from pico_replay.log.bag_source import (
     BASE_FRAMES,
@@ -236,7 +236,7 @@ def import_bag(
         raise ValueError(f"rate_hz must be positive, got {rate_hz}")
     with contextlib.suppress(OSError):
         if Path(out).resolve() == source.resolve():
-            raise LogError(f"{out}: is the input bag; choose another output")
+            raise OutputExistsError(f"{out}: is the input bag; choose another output")
     try:
         reader = AnyReader([_path_for(source, kind)], default_typestore=schema.typestore())
         reader.open()

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pico_replay.errors import BagTopicError, LogError
+from pico_replay.errors import BagTopicError, LogError, OutputExistsError
 from pico_replay.log.importer import import_bag
 from pico_replay.log.metadata import Source
 from pico_replay.log.reader import LogReader
@@ -430,6 +430,15 @@ def test_truncated_bags_give_one_line(tmp_path: Path, kind: Kind) -> None:
     target = bag if kind in (Kind.ros1, Kind.mcap) else next(bag.glob("run*.*[!l]"))
     truncate(target, 0.6)
     _fails(bag, tmp_path / "out.mcap", str(bag))
+
+
+def test_the_input_is_never_the_output(tmp_path: Path) -> None:
+    bag = _write_drive(tmp_path, Kind.mcap)
+    before = bag.read_bytes()
+    with pytest.raises(OutputExistsError, match="is the input bag") as info:
+        import_bag(bag, bag, force=True)
+    assert info.value.exit_code == 2
+    assert bag.read_bytes() == before
 
 
 def test_a_bad_ros1_index_gives_one_line(tmp_path: Path) -> None:
