@@ -19,6 +19,7 @@ __all__ = [
     "Pose2",
     "cross2",
     "point_segment_distance",
+    "polygon_self_intersection",
     "ray_segment_distances",
     "segments_intersect",
     "segments_intersect_any",
@@ -146,6 +147,53 @@ def segments_intersect_any(
         return np.zeros(p_.shape[0], dtype=np.bool_)
     hits = segments_intersect(p_, q_, w[..., 0, :], w[..., 1, :], eps=eps)
     return np.asarray(hits.any(axis=1), dtype=np.bool_)
+
+
+def polygon_self_intersection(
+    polygon: ArrayLike, *, eps: float = 1e-9, chunk_pairs: int = 1 << 18
+) -> tuple[int, int] | None:
+    """The first pair ``(i, j)``, ``i < j``, in order of ``i`` then ``j``, of non-adjacent edges
+    of the closed polygon ``(K, 2)`` that meet (touching counts, as :func:`segments_intersect`
+    with ``eps``); ``None`` when there is none. Edge ``i`` runs from corner ``i`` to corner
+    ``i + 1`` (the last one back to corner 0).
+
+    A sweep over x prunes the pairs: edges sorted by the left end of their bounding boxes
+    (padded by the tolerance), each is paired only with the later edges that start before it
+    ends and whose y ranges overlap; the remaining pairs are tested vectorized, at most
+    ``chunk_pairs`` at a time. The result is that of testing every pair, in
+    ``O(K log K + pairs)``.
+    """
+    a = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
+    k = a.shape[0]
+    if k < 4:
+        return None  # every two edges of a triangle are adjacent
+    b = np.roll(a, -1, axis=0)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    span = float(np.max(hi.max(axis=0) - lo.min(axis=0)))
+    pad = eps * (np.hypot(*(b - a).T) + span) + 1e-300
+    lo, hi = lo - pad[:, None], hi + pad[:, None]
+    order = np.argsort(lo[:, 0], kind="stable")
+    ends = np.searchsorted(lo[order, 0], hi[order, 0], side="right")
+    counts = np.maximum(ends - np.arange(k) - 1, 0)
+    first = np.cumsum(counts) - counts  # pair number of each sorted edge's first candidate
+    best: int | None = None
+    start = 0
+    while start < k:
+        stop = max(int(np.searchsorted(first, first[start] + chunk_pairs, side="left")), start + 1)
+        n = counts[start:stop]
+        pos = np.repeat(np.arange(start, stop), n)
+        pairs = pos + 1 + (np.arange(pos.size) - np.repeat(first[start:stop] - first[start], n))
+        i, j = order[pos], order[pairs]
+        keep = (lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
+        i, j = np.minimum(i[keep], j[keep]), np.maximum(i[keep], j[keep])
+        keep = (j - i > 1) & ~((i == 0) & (j == k - 1))
+        i, j = i[keep], j[keep]
+        hit = segments_intersect(a[i], b[i], a[j], b[j], eps=eps)
+        if bool(hit.any()):
+            code = int((i[hit] * k + j[hit]).min())
+            best = code if best is None else min(best, code)
+        start = stop
+    return None if best is None else divmod(best, k)
 
 
 def point_segment_distance(points: ArrayLike, a: ArrayLike, b: ArrayLike) -> FloatArray:

@@ -180,6 +180,17 @@ def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
 
+class _NotFiniteError(ValueError):
+    """A float parameter given NaN or an infinity."""
+
+
+def _problem(raw: object, tp: Any, err: Exception) -> str:
+    """What is wrong with ``raw`` as a value of ``tp``, for the message."""
+    if isinstance(err, _NotFiniteError):
+        return f"{raw!r} must be finite"
+    return f"{raw!r} is not a {_type_name(tp)}"
+
+
 def _parse_scalar(text: str, tp: Any) -> Any:
     s = text.strip()
     if tp is bool:
@@ -194,7 +205,7 @@ def _parse_scalar(text: str, tp: Any) -> Any:
     if tp is float:
         value = float(s)
         if not math.isfinite(value):
-            raise ValueError(s)
+            raise _NotFiniteError(s)
         return value
     if tp is str:
         return s
@@ -245,7 +256,9 @@ def _coerce(value: Any, tp: Any, *, parse: bool = False) -> Any:
         if isinstance(value, int) and not isinstance(value, bool):
             return value
     elif tp is float:
-        if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise _NotFiniteError(value)
             return float(value)
     elif tp is str and isinstance(value, str):
         return value
@@ -318,7 +331,7 @@ def _set(node: Any, parts: list[str], raw: Any, key: str, *, parse: bool) -> Any
     try:
         value = _coerce(raw, tp, parse=parse)
     except (ValueError, TypeError) as err:
-        raise ParamError(f"parameter {key}: {raw!r} is not a {_type_name(tp)}") from err
+        raise ParamError(f"parameter {key}: {_problem(raw, tp, err)}") from err
     _check_bounds(key, value, fields[name], tp)
     return dataclasses.replace(node, **{name: value})
 
@@ -381,7 +394,7 @@ def params_from_dict(
         try:
             value = _coerce(raw, tp)
         except (ValueError, TypeError) as err:
-            raise ParamError(f"parameter {key}: {raw!r} is not a {_type_name(tp)}") from err
+            raise ParamError(f"parameter {key}: {_problem(raw, tp, err)}") from err
         _check_bounds(key, value, fields[name], tp)
         kwargs[name] = value
     return cls(**kwargs)

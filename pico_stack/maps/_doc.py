@@ -17,11 +17,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pico_stack.errors import MapError
-from pico_stack.geometry import segments_intersect
+from pico_stack.geometry import polygon_self_intersection
 
-__all__ = ["Doc", "dump_json", "field", "read_bytes"]
+__all__ = ["MAX_COORDINATE_M", "Doc", "dump_json", "field", "read_bytes"]
 
 FloatArray = NDArray[np.float64]
+
+#: Every coordinate and length of a map, waypoint graph or scenario is below this in magnitude
+#: (metres). A course map spans tens of metres; the bound keeps geometry and drawing finite.
+MAX_COORDINATE_M = 1e6
+
+#: A JSON integer literal longer than this is refused while decoding (Python itself refuses to
+#: convert more than 4300 digits, with an error that names no file).
+_MAX_INTEGER_DIGITS = 100
 
 PathLike = str | os.PathLike[str]
 
@@ -32,14 +40,22 @@ def read_bytes(path: PathLike) -> bytes:
         return Path(path).read_bytes()
     except FileNotFoundError:
         raise MapError(f"{os.fspath(path)}: no such file") from None
+    except IsADirectoryError:
+        raise MapError(f"{os.fspath(path)}: is a folder, not a file") from None
     except OSError as err:
         raise MapError(f"{os.fspath(path)}: cannot read: {err.strerror or err}") from err
 
 
 def field(parent: str, key: str | int) -> str:
-    """The path of ``key`` below ``parent``: ``walls[3]``, ``points[2].x``, ``moving_objects``."""
+    """The path of ``key`` below ``parent``: ``walls[3]``, ``points[2].x``, ``moving_objects``.
+    A key that is not plain printable text is quoted as JSON (``door_open["\\n"]``), so a
+    message stays one line."""
     if isinstance(key, int):
         return f"{parent}[{key}]"
+    if len(key) > 60:
+        return f"{parent}[{json.dumps(key[:40])[:-1]}…\"]"
+    if not key or not key.isprintable() or key != key.strip():
+        return f"{parent}[{json.dumps(key)}]"
     return f"{parent}.{key}" if parent else key
 
 
@@ -69,12 +85,21 @@ class Doc:
         else:
             text = data
         try:
-            value = json.loads(text)
+            value = json.loads(text, parse_int=self._parse_int)
         except json.JSONDecodeError as err:
             self.fail("", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}")
         except RecursionError:
             self.fail("", "invalid JSON: nested too deeply")
         return self.obj(value, "")
+
+    def _parse_int(self, digits: str) -> int:
+        if len(digits.lstrip("-")) > _MAX_INTEGER_DIGITS:
+            self.fail(
+                "",
+                f"invalid JSON: an integer of {len(digits.lstrip('-'))} digits "
+                f"(at most {_MAX_INTEGER_DIGITS})",
+            )
+        return int(digits)
 
     # -- typed values ------------------------------------------------------------------------
 
@@ -91,9 +116,33 @@ class Doc:
     def number(self, value: object, where: str) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.fail(where, f"expected a number, got {_kind(value)}")
-        out = float(value)
+        try:
+            out = float(value)
+        except OverflowError:
+            self.fail(where, "must be finite, got an integer too large for a number")
         if not math.isfinite(out):
-            self.fail(where, f"non-finite number {value!r}")
+            self.fail(where, f"must be finite, got {value!r}")
+        return out
+
+    def coordinate(self, value: object, where: str) -> float:
+        """A map coordinate in metres, ``|value| < MAX_COORDINATE_M``."""
+        out = self.number(value, where)
+        if not abs(out) < MAX_COORDINATE_M:
+            self.fail(where, f"must be within ±{MAX_COORDINATE_M:g} m, got {out:g}")
+        return out
+
+    def length(self, value: object, where: str) -> float:
+        """A size in metres: ``0 < value < MAX_COORDINATE_M``."""
+        out = self.positive(value, where)
+        if not out < MAX_COORDINATE_M:
+            self.fail(where, f"must be below {MAX_COORDINATE_M:g} m, got {out:g}")
+        return out
+
+    def within(self, value: object, where: str, lo: float, hi: float, unit: str) -> float:
+        """A number in ``[lo, hi]`` (``unit`` for the message, e.g. ``"Hz"``)."""
+        out = self.number(value, where)
+        if not lo <= out <= hi:
+            self.fail(where, f"must be between {lo:g} and {hi:g} {unit}, got {out:g}")
         return out
 
     def positive(self, value: object, where: str) -> float:
@@ -144,15 +193,16 @@ class Doc:
         items = self.array(value, where)
         if len(items) != 2:
             self.fail(where, f"expected [x, y], got a list of {len(items)}")
-        return np.array([self.number(v, field(where, k)) for k, v in enumerate(items)])
+        return np.array([self.coordinate(v, field(where, k)) for k, v in enumerate(items)])
 
     def pose(self, value: object, where: str) -> tuple[float, float, float]:
         """``[x, y, theta]`` in metres and radians (the 2020 simulator's ``init_pose`` form)."""
         items = self.array(value, where)
         if len(items) != 3:
             self.fail(where, f"expected [x, y, theta], got a list of {len(items)}")
-        x, y, a = (self.number(v, field(where, k)) for k, v in enumerate(items))
-        return x, y, a
+        x = self.coordinate(items[0], field(where, 0))
+        y = self.coordinate(items[1], field(where, 1))
+        return x, y, self.number(items[2], field(where, 2))
 
     # -- keys ----------------------------------------------------------------------------------
 
@@ -180,12 +230,10 @@ class Doc:
         b = np.roll(polygon, -1, axis=0)
         if np.any(np.hypot(*(b - a).T) <= 1e-9):
             self.fail(where, "polygon has a zero-length edge")
-        for i in range(k):
-            for j in range(i + 2, k):
-                if i == 0 and j == k - 1:
-                    continue  # adjacent through the closing edge
-                if bool(segments_intersect(a[i], b[i], a[j], b[j], eps=1e-9)):
-                    self.fail(where, f"polygon is self-intersecting (edges {i} and {j} meet)")
+        crossing = polygon_self_intersection(polygon, eps=1e-9)
+        if crossing is not None:
+            i, j = crossing
+            self.fail(where, f"polygon is self-intersecting (edges {i} and {j} meet)")
         area = 0.5 * float(np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]))
         if abs(area) <= 1e-9:
             self.fail(where, "polygon has zero area")

@@ -37,29 +37,50 @@ def read_map(path: PathLike) -> VectorMap:
     return vector_map_from_dict(Doc(str(path)).parse(data), source=str(path))
 
 
-def read_scenario(path: PathLike) -> Scenario:
-    """Read a scenario JSON file and the map (and waypoint graph) it names, relative to it."""
+def read_scenario(
+    path: PathLike,
+    *,
+    map_path: PathLike | None = None,
+    start: tuple[float, float, float] | None = None,
+) -> Scenario:
+    """Read a scenario JSON file and the map (and waypoint graph) it names, relative to it.
+
+    ``map_path`` replaces the map it names and ``start`` ``(x, y, theta)`` its start pose; the
+    scenario is validated against them as if the file said so (``pico record --map/--start``)."""
     source = str(path)
     doc = Doc(source)
-    return _scenario(doc, doc.parse(read_bytes(path)), Path(path))
+    return _scenario(doc, doc.parse(read_bytes(path)), Path(path), map_path, start)
 
 
-def _scenario(doc: Doc, d: dict[str, object], path: Path) -> Scenario:
+def _existing(doc: Doc, key: str, target: Path) -> Path:
+    if target.is_dir():
+        doc.fail(key, f"{os.fspath(target)} is a folder, not a file")
+    if not target.is_file():
+        doc.fail(key, f"no such file {os.fspath(target)}")
+    return target
+
+
+def _scenario(
+    doc: Doc,
+    d: dict[str, object],
+    path: Path,
+    map_override: PathLike | None = None,
+    start: tuple[float, float, float] | None = None,
+) -> Scenario:
     if "map" not in d and ("walls" in d or isinstance(d.get("waypoints"), list)):
         kind = "map" if "walls" in d else "waypoint graph"
         doc.fail("", f"is a {kind}, not a scenario (scenarios are the *.scenario.json files)")
     map_path = path.parent / doc.string(doc.require(d, "map", ""), "map")
-    if not map_path.is_file():
-        doc.fail("map", f"no such file {os.fspath(map_path)}")
-    vector_map = read_map(map_path)
+    if map_override is None:
+        vector_map = read_map(_existing(doc, "map", map_path))
+    else:
+        vector_map = read_map(map_override)
     waypoints = None
     if "waypoints" in d:
-        wp_path = path.parent / doc.string(d["waypoints"], "waypoints")
-        if not wp_path.is_file():
-            doc.fail("waypoints", f"no such file {os.fspath(wp_path)}")
+        wp_path = _existing(doc, "waypoints", path.parent / doc.string(d["waypoints"], "waypoints"))
         wp_source = str(wp_path)
         waypoints = waypoints_from_dict(Doc(wp_source).parse(read_bytes(wp_path)), wp_source)
-    return scenario_from_dict(d, vector_map, waypoints, source=doc.source)
+    return scenario_from_dict(d, vector_map, waypoints, source=doc.source, start=start)
 
 
 def read_any(path: PathLike) -> MapFile:

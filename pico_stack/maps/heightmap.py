@@ -23,6 +23,8 @@ otherwise; ``slide_sign`` is relative to that heading. Single isolated wall pixe
 from __future__ import annotations
 
 import math
+import re
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +37,9 @@ from pico_stack.maps.model import Door, VectorMap
 __all__ = [
     "APPROX_TOLERANCE_PX",
     "HEIGHTMAP_RESOLUTION_M",
+    "MAX_HEIGHTMAP_PIXELS",
     "heightmap_from_image",
+    "image_size",
     "parse_heightmap",
     "pixel_to_world",
     "read_heightmap",
@@ -49,6 +53,12 @@ HEIGHTMAP_RESOLUTION_M = 0.025
 #: Contour simplification tolerance in pixels (``approxPolyDP`` epsilon).
 APPROX_TOLERANCE_PX = 1.0
 
+#: The largest heightmap read, in pixels (4096 × 4096: a 102 m square at 0.025 m per pixel). A
+#: PNG, PNM or BMP file declaring more is refused from its header, before it is decoded.
+MAX_HEIGHTMAP_PIXELS = 4096 * 4096
+
+_PNM_HEADER = re.compile(rb"P[1-6](?:\s|#[^\n]*\n)+(\d+)(?:\s|#[^\n]*\n)+(\d+)")
+
 _DOOR_LOW, _DOOR_HIGH, _DOOR_NEGATIVE_BELOW = 50, 205, 128
 
 
@@ -57,13 +67,48 @@ def read_heightmap(path: PathLike) -> VectorMap:
     return parse_heightmap(read_bytes(path), source=str(path))
 
 
+def image_size(data: bytes) -> tuple[int, int] | None:
+    """``(columns, rows)`` declared by the header of PNG, PNM (PGM, PPM, PBM) or BMP image bytes;
+    ``None`` for other or truncated data."""
+    if data.startswith(b"\x89PNG\r\n\x1a\n") and len(data) >= 24 and data[12:16] == b"IHDR":
+        cols, rows = struct.unpack(">II", data[16:24])
+        return int(cols), int(rows)
+    match = _PNM_HEADER.match(data[:1024])
+    if match is not None:
+        return int(match.group(1)), int(match.group(2))
+    if data.startswith(b"BM") and len(data) >= 26:
+        cols, rows = struct.unpack("<ii", data[18:26])
+        return abs(int(cols)), abs(int(rows))
+    return None
+
+
+def _check_size(cols: int, rows: int, source: str) -> None:
+    if cols == 0 or rows == 0:
+        raise MapError(f"{source}: empty image ({cols} × {rows} pixels)")
+    if cols * rows > MAX_HEIGHTMAP_PIXELS:
+        raise MapError(
+            f"{source}: {cols} × {rows} pixels is more than a heightmap may have "
+            f"({MAX_HEIGHTMAP_PIXELS} pixels, e.g. 4096 × 4096)"
+        )
+
+
 def parse_heightmap(data: bytes, source: str = "<heightmap>") -> VectorMap:
-    """Decode heightmap image bytes; ``source`` names them in errors."""
+    """Decode heightmap image bytes; ``source`` names them in errors. Images of more than
+    :data:`MAX_HEIGHTMAP_PIXELS` pixels are refused (before decoding when the header says so)."""
     import cv2
 
-    image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_GRAYSCALE)
+    if not data:
+        raise MapError(f"{source}: empty file (0 bytes)")
+    declared = image_size(data)
+    if declared is not None:
+        _check_size(*declared, source)
+    try:
+        image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_GRAYSCALE)
+    except cv2.error as err:
+        raise MapError(f"{source}: not an image OpenCV can decode ({err.err or 'error'})") from err
     if image is None:
         raise MapError(f"{source}: not an image OpenCV can decode (expected PGM or PNG)")
+    _check_size(int(image.shape[1]), int(image.shape[0]), source)
     name = Path(source).stem if not source.startswith("<") else "heightmap"
     return heightmap_from_image(np.asarray(image, dtype=np.uint8), name=name, source=source)
 

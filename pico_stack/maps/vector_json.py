@@ -12,7 +12,9 @@ The format is the one the course gives students (tue-robotics/emc_examples@cb80f
      "door_states": [{"open": bool, "slide": 1 | -1, "box": {...}}, ...],   optional, ours
      "start_area": [[[i, j], ...], ...]}              optional closed rings
 
-Coordinates are metres in the map frame (x right, y up). A cabinet's segments may come in any
+Other top-level keys are refused (a misspelt ``"cabinet"`` would otherwise drop every cabinet
+silently), except comments: keys that start with ``_``. Coordinates are metres in the map frame
+(x right, y up), each below 10⁶ m in magnitude. A cabinet's segments may come in any
 order as long as they form one closed ring; its polygon starts with the front's two corners.
 
 A door is converted to a :class:`~pico_stack.maps.model.Door` box: its long side (the direction of
@@ -71,6 +73,7 @@ def vector_map_from_dict(d: dict[str, object], source: str = "<map>") -> VectorM
     """Build a :class:`VectorMap` from a decoded course JSON object, validating every field."""
     doc = Doc(source)
     doc.obj(d, "")
+    doc.only(d, "", _KNOWN_KEYS)
     name = Path(source).stem if source and not source.startswith("<") else "map"
     if "name" in d:
         name = doc.string(d["name"], "name")
@@ -80,8 +83,8 @@ def vector_map_from_dict(d: dict[str, object], source: str = "<map>") -> VectorM
     for k, raw in enumerate(raw_points):
         where = field("points", k)
         p = doc.obj(raw, where)
-        points[k, 0] = doc.number(doc.require(p, "x", where), field(where, "x"))
-        points[k, 1] = doc.number(doc.require(p, "y", where), field(where, "y"))
+        points[k, 0] = doc.coordinate(doc.require(p, "x", where), field(where, "x"))
+        points[k, 1] = doc.coordinate(doc.require(p, "y", where), field(where, "y"))
     n_points = len(raw_points)
 
     def segment(value: object, where: str) -> tuple[int, int]:
@@ -229,8 +232,8 @@ def _apply_state(doc: Doc, door: Door, raw: object, where: str, ring: bool) -> D
         doc.only(box, bw, ("center", "heading_rad", "length_m", "thickness_m"))
         center = doc.point(doc.require(box, "center", bw), field(bw, "center"))
         heading = doc.number(doc.require(box, "heading_rad", bw), field(bw, "heading_rad"))
-        length = doc.positive(doc.require(box, "length_m", bw), field(bw, "length_m"))
-        thickness = doc.positive(doc.require(box, "thickness_m", bw), field(bw, "thickness_m"))
+        length = doc.length(doc.require(box, "length_m", bw), field(bw, "length_m"))
+        thickness = doc.length(doc.require(box, "thickness_m", bw), field(bw, "thickness_m"))
         if float(np.hypot(*(center - door.center))) > _BOX_TOLERANCE:
             doc.fail(field(bw, "center"), "does not match the door's segments")
         if abs(length - door.length_m) > _BOX_TOLERANCE:

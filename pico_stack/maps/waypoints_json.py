@@ -64,8 +64,8 @@ def waypoints_from_dict(d: dict[str, object], source: str = "<waypoints>") -> Wa
             wid = doc.integer(w["id"], field(where, "id"))
             if wid != k:
                 doc.fail(field(where, "id"), f"is {wid}, expected {k} (ids are list positions)")
-        positions[k, 0] = doc.number(doc.require(w, "x", where), field(where, "x"))
-        positions[k, 1] = doc.number(doc.require(w, "y", where), field(where, "y"))
+        positions[k, 0] = doc.coordinate(doc.require(w, "x", where), field(where, "x"))
+        positions[k, 1] = doc.coordinate(doc.require(w, "y", where), field(where, "y"))
         nw = field(where, "neighbours")
         seen: set[int] = set()
         for m, value in enumerate(doc.array(doc.require(w, "neighbours", where), nw)):

@@ -11,7 +11,15 @@ from typing import Any
 import pytest
 
 from pico_stack.errors import MapError
-from pico_stack.maps import read_any, read_map, read_scenario, read_vector_map, read_waypoints
+from pico_stack.maps import (
+    read_any,
+    read_map,
+    read_scenario,
+    read_vector_map,
+    read_waypoints,
+    vector_map_from_dict,
+)
+from pico_stack.maps.heightmap import MAX_HEIGHTMAP_PIXELS
 
 
 def square_map() -> dict[str, Any]:
@@ -57,6 +65,12 @@ def square_scenario() -> dict[str, Any]:
         ],
         "door_open": {"0": False},
     }
+
+
+def with_text(base: dict[str, Any], old: str, number: str) -> str:
+    """``base`` as JSON text with its first ``old`` (``'"x": 4'``) given the literal ``number``."""
+    key = old.split(":", maxsplit=1)[0]
+    return json.dumps(base).replace(old, f"{key}: {number}", 1)
 
 
 def edit(base: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
@@ -148,12 +162,24 @@ MAP_CASES: list[tuple[str, dict[str, Any] | str, str, str]] = [
     ("name not a string", edit(square_map(), "name", 3), "name", "string"),
     ("not JSON", "{walls: [}", "", "invalid JSON at line 1"),
     ("not an object", "[1, 2]", "", "expected an object"),
-    ("NaN", json.dumps(square_map()).replace('"x": 4', '"x": NaN', 1), "points[1].x", "non-finite"),
+    ("NaN", with_text(square_map(), '"x": 4', "NaN"), "points[1].x", "must be finite, got nan"),
+    ("Infinity", with_text(square_map(), '"y": 4', "Infinity"), "points[2].y", "must be finite"),
+    ("1e400", with_text(square_map(), '"x": 4', "1e400"), "points[1].x", "must be finite, got inf"),
+    ("101 digits", with_text(square_map(), '"x": 4', "1" * 101), "", "integer of 101 digits"),
+    ("5000 digits", with_text(square_map(), '"x": 4', "1" * 5000), "", "integer of 5000 digits"),
+    ("far point", edit(square_map(), "points.1.x", 1e308), "points[1].x", "within ±1e+06 m"),
+    ("unknown key", edit(square_map(), "cabinet", []), "cabinet", "unknown key (known: cabinets"),
+    ("unicode key", edit(square_map(), "wälls", []), "wälls", "unknown key"),
+    ("control key", edit(square_map(), "a\nb", 1), '["a\\nb"]', "unknown key"),
     (
-        "Infinity",
-        json.dumps(square_map()).replace('"y": 4', '"y": Infinity', 1),
-        "points[2].y",
-        "non-finite",
+        "door box too long",
+        edit(
+            square_map(),
+            "door_states",
+            [{"box": {"center": [2.4, 3.95], "heading_rad": 0, "length_m": 1e9, "thickness_m": 1}}],
+        ),
+        "door_states[0].box.length_m",
+        "below 1e+06 m",
     ),
 ]
 
@@ -202,7 +228,43 @@ SCENARIO_CASES: list[tuple[str, dict[str, Any] | str, str, str]] = [
     ("bad mission", edit(square_scenario(), "mission", "fly"), "mission", "'fly'"),
     ("typo key", edit(square_scenario(), "time_limit", 3), "time_limit", "unknown key"),
     ("zero loop", edit(square_scenario(), "loop_hz", 0), "loop_hz", "> 0"),
+    ("fast loop", edit(square_scenario(), "loop_hz", 1e300), "loop_hz", "between 0.1 and 1000"),
+    ("slow loop", edit(square_scenario(), "loop_hz", 1e-300), "loop_hz", "between 0.1 and 1000"),
+    ("long limit", edit(square_scenario(), "time_limit_s", 1e308), "time_limit_s", "at most 86400"),
     ("negative seed", edit(square_scenario(), "seed", -1), "seed", ">= 0"),
+    ("huge seed", edit(square_scenario(), "seed", 2**64), "seed", "below 2**64"),
+    ("float seed", edit(square_scenario(), "seed", 1e300), "seed", "below 2**64"),
+    (
+        "seed digits",
+        with_text(square_scenario(), '"map": "room.json"', '"room.json", "seed": ' + "9" * 4400),
+        "",
+        "integer of 4400 digits",
+    ),
+    (
+        "NaN start",
+        with_text(square_scenario(), '"mission": "hospital"', '"hospital", "start": [NaN, 1, 0]'),
+        "start[0]",
+        "must be finite",
+    ),
+    ("far start", edit(square_scenario(), "start", [1e300, 1, 0]), "start[0]", "within ±1e+06 m"),
+    (
+        "NaN heading",
+        with_text(square_scenario(), '"mission": "hospital"', '"hospital", "start": [1, 1, NaN]'),
+        "start[2]",
+        "must be finite",
+    ),
+    (
+        "huge object",
+        edit(square_scenario(), "moving_objects.0.length", 1e300),
+        "moving_objects[0].length",
+        "below 1e+06 m",
+    ),
+    (
+        "fast object",
+        edit(square_scenario(), "moving_objects.0.velocity", 1e300),
+        "moving_objects[0].velocity",
+        "at most 100 m/s",
+    ),
     ("odometry", edit(square_scenario(), "odometry", "noisy"), "odometry", "exact, uncertain"),
     ("cabinet", edit(square_scenario(), "cabinet_order", [0, 4]), "cabinet_order[1]", "range"),
     ("no cabinets", edit(square_scenario(), "cabinet_order", []), "cabinet_order", "empty"),
@@ -215,6 +277,20 @@ SCENARIO_CASES: list[tuple[str, dict[str, Any] | str, str, str]] = [
     ("start of two", edit(square_scenario(), "start", [1, 2]), "start", "[x, y, theta]"),
     ("start outside", edit(square_scenario(), "start", [9, 2, 0]), "start", "outside the map"),
     ("door key", edit(square_scenario(), "door_open", {"front": True}), "door_open.front", "index"),
+    ("superscript door", edit(square_scenario(), "door_open", {"²": True}), "door_open.²", "index"),
+    ("arabic door", edit(square_scenario(), "door_open", {"٣": True}), "door_open.٣", "index"),
+    (
+        "underscore door",
+        edit(square_scenario(), "door_open", {"1_0": True}),
+        "door_open.1_0",
+        "index",
+    ),
+    (
+        "long door",
+        edit(square_scenario(), "door_open", {"9" * 5000: True}),
+        'door_open["' + "9" * 40 + '…"]',
+        "index",
+    ),
     ("door index", edit(square_scenario(), "door_open", {"3": True}), "door_open.3", "range"),
     ("door value", edit(square_scenario(), "door_open", {"0": "yes"}), "door_open.0", "true"),
     (
@@ -352,3 +428,160 @@ def test_a_map_given_as_scenario_says_so(tmp_path: Path) -> None:
     path = write(tmp_path, "room.json", square_map())
     with pytest.raises(MapError, match=r"room\.json: is a map, not a scenario"):
         read_scenario(path)
+
+
+def test_an_integer_beyond_a_float_from_a_dict() -> None:
+    # JSON text cannot carry it (integers are limited to 100 digits); a dict built in code can.
+    with pytest.raises(MapError) as info:
+        vector_map_from_dict(edit(square_map(), "points.1.x", 10**400), source="room.json")
+    assert str(info.value) == (
+        "room.json: points[1].x: must be finite, got an integer too large for a number"
+    )
+
+
+def test_comment_keys_are_allowed_in_a_strict_map(tmp_path: Path) -> None:
+    vector_map = read_map(write(tmp_path, "room.json", edit(square_map(), "_comment", "drawn")))
+    assert vector_map.walls.shape == (4, 2)
+
+
+def test_a_folder_is_a_folder(tmp_path: Path) -> None:
+    folder = tmp_path / "room.json"
+    folder.mkdir()
+    for reader in (read_map, read_any, read_scenario):
+        with pytest.raises(MapError) as info:
+            reader(folder)
+        assert str(info.value) == f"{folder}: is a folder, not a file"
+    path = write(tmp_path, "s.scenario.json", edit(square_scenario(), "waypoints", DELETE))
+    with pytest.raises(MapError) as info:
+        read_scenario(path)
+    assert_one_line(info.value, path, "map", f"{folder} is a folder, not a file")
+
+
+def _pgm_header(cols: int, rows: int) -> bytes:
+    return f"P5\n# drawn\n{cols} {rows}\n255\n".encode()
+
+
+def _png(cols: int, rows: int) -> bytes:
+    import cv2
+    import numpy as np
+
+    ok, buf = cv2.imencode(".png", np.full((rows, cols), 255, dtype=np.uint8))
+    assert ok
+    return bytes(buf.tobytes())
+
+
+@pytest.mark.parametrize(
+    ("name", "data", "text"),
+    [
+        ("empty.pgm", b"", "empty file (0 bytes)"),
+        ("zero.pgm", _pgm_header(0, 0), "empty image (0 × 0 pixels)"),
+        ("giant.pgm", _pgm_header(100_000, 100_000), "100000 × 100000 pixels is more than"),
+        ("wide.pgm", _pgm_header(MAX_HEIGHTMAP_PIXELS + 1, 1), "is more than a heightmap may have"),
+        (
+            "giant.png",
+            _png(4, 4)[:16] + (60_000).to_bytes(4, "big") * 2 + _png(4, 4)[24:],
+            "60000 × 60000 pixels",
+        ),
+        ("truncated.png", _png(4, 4)[:40], "not an image OpenCV can decode"),
+    ],
+)
+def test_empty_and_giant_heightmaps_are_refused(
+    tmp_path: Path, name: str, data: bytes, text: str
+) -> None:
+    path = tmp_path / name
+    path.write_bytes(data)
+    with pytest.raises(MapError) as info:
+        read_map(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ")
+    assert "\n" not in message
+    assert text in message
+
+
+def l_room() -> dict[str, Any]:
+    """An L-shaped room: the 4 × 4 m square without its top-right 2 × 2 m quarter."""
+    pts = [(0, 0), (4, 0), (4, 2), (2, 2), (2, 4), (0, 4)]
+    return {
+        "points": [{"x": x, "y": y} for x, y in pts],
+        "walls": [[k, (k + 1) % len(pts)] for k in range(len(pts))],
+    }
+
+
+def l_scenario(start: list[float] | None) -> dict[str, Any]:
+    return {"map": "l.json", "mission": "drive", "start": start}
+
+
+def test_a_start_in_the_bounds_but_outside_the_walls_is_outside(tmp_path: Path) -> None:
+    write(tmp_path, "l.json", l_room())
+    assert read_scenario(write(tmp_path, "in.scenario.json", l_scenario([1, 3, 0]))).start
+    path = write(tmp_path, "out.scenario.json", l_scenario([3.5, 3.5, 0]))
+    with pytest.raises(MapError) as info:
+        read_scenario(path)
+    assert_one_line(info.value, path, "start", "(3.5, 3.5) lies outside the walls of map 'l'")
+
+
+def test_a_start_override_gets_the_checks_of_the_start(tmp_path: Path) -> None:
+    write(tmp_path, "l.json", l_room())
+    path = write(tmp_path, "none.scenario.json", l_scenario(None))
+    with pytest.raises(MapError, match="start: missing"):
+        read_scenario(path)
+    # A scenario without a start (and no start area) runs with the option's start.
+    scenario = read_scenario(path, start=(1.0, 1.0, 7.0))
+    assert scenario.start is not None
+    assert (scenario.start.x, scenario.start.y) == (1.0, 1.0)
+    assert -3.15 < scenario.start.a < 3.15
+    nan = float("nan")
+    cases = [
+        ((nan, nan, nan), "--start[0]", "must be finite, got nan"),
+        ((1.0, float("inf"), 0.0), "--start[1]", "must be finite, got inf"),
+        ((1.0, 1.0, nan), "--start[2]", "must be finite"),
+        ((9.0, 1.0, 0.0), "--start", "outside the map"),
+        ((3.5, 3.5, 0.0), "--start", "outside the walls"),
+    ]
+    for start, where, text in cases:
+        with pytest.raises(MapError) as info:
+            read_scenario(path, start=start)
+        assert_one_line(info.value, path, where, text)
+
+
+def test_a_map_override_is_validated_with_the_scenario(tmp_path: Path) -> None:
+    write(tmp_path, "l.json", l_room())
+    small = write(tmp_path, "small.json", edit(l_room(), "points.1.x", 1.5))
+    path = write(tmp_path, "s.scenario.json", l_scenario([3, 1, 0]))
+    assert read_scenario(path).map.name == "l"
+    with pytest.raises(MapError) as info:
+        read_scenario(path, map_path=small)
+    assert_one_line(info.value, path, "start", "outside the walls of map 'small'")
+
+
+def star(corners: int, seed: int = 0) -> list[tuple[float, float]]:
+    """A simple star-shaped polygon of ``corners`` corners around (5, 5), radii 1-4 m."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    angle = np.sort(rng.uniform(0, 2 * np.pi, corners))
+    radius = rng.uniform(1, 4, corners)
+    return [(5 + r * np.cos(a), 5 + r * np.sin(a)) for a, r in zip(angle, radius, strict=True)]
+
+
+def test_a_start_area_of_1000_corners_is_validated(tmp_path: Path) -> None:
+    room = [(0, 0), (10, 0), (10, 10), (0, 10)]
+    corners = star(1000)
+    points = room + corners
+    ring = [[4 + k, 4 + (k + 1) % 1000] for k in range(1000)]
+    doc = {
+        "points": [{"x": float(x), "y": float(y)} for x, y in points],
+        "walls": [[k, (k + 1) % 4] for k in range(4)],
+        "start_area": [ring],
+    }
+    assert read_map(write(tmp_path, "star.json", doc)).start_areas[0].shape == (1000, 2)
+    # Swapping two corners far apart makes the ring cross itself; the first crossing is named.
+    crossed = copy.deepcopy(doc)
+    crossed["points"][4 + 100], crossed["points"][4 + 600] = (
+        doc["points"][4 + 600],
+        doc["points"][4 + 100],
+    )
+    path = write(tmp_path, "crossed.json", crossed)
+    with pytest.raises(MapError) as info:
+        read_map(path)
+    assert_one_line(info.value, path, "start_area[0]", "polygon is self-intersecting (edges ")
