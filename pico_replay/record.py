@@ -16,7 +16,7 @@ a best-effort basis (if it lands inside a write, the last tick may be incomplete
 
 from __future__ import annotations
 
-import dataclasses
+import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -26,17 +26,40 @@ import pico_stack
 from pico_replay.log.metadata import Mission, RunMetadata, Source, git_revision
 from pico_replay.log.writer import Compression, LogWriter
 from pico_replay.run.lockstep import simulate
-from pico_replay.run.records import Outcome
+from pico_replay.run.records import Outcome, Stack
+from pico_replay.sim.world import build_world
+from pico_stack.errors import PicoError
 from pico_stack.geometry import Pose2
-from pico_stack.maps.files import read_map, read_scenario
+from pico_stack.maps.files import read_scenario
 from pico_stack.maps.model import MissionKind, Scenario
 from pico_stack.maps.scenario_json import scenario_to_json
 from pico_stack.maps.vector_json import vector_map_to_json
 from pico_stack.maps.waypoints_json import waypoints_to_json
 from pico_stack.stacks.build import build_stack
+from pico_stack.stacks.registry import Registry, default_registry
 from pico_stack.stacks.spec import StackSpec
 
-__all__ = ["Progress", "RecordResult", "load_scenario", "record", "scenario_attachments"]
+__all__ = [
+    "MissionStackError",
+    "PreparedRun",
+    "Progress",
+    "RecordError",
+    "RecordResult",
+    "check_duration",
+    "load_scenario",
+    "prepare_run",
+    "record",
+    "scenario_attachments",
+    "stack_for",
+]
+
+
+class RecordError(PicoError):
+    """A recording cannot start as asked (a bad duration, no stack for the mission)."""
+
+
+class MissionStackError(RecordError):
+    """The scenario's mission has no stack of its own and the caller named none."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,13 +89,79 @@ class RecordResult:
 def load_scenario(
     path: Path, *, map_path: Path | None = None, start: Pose2 | None = None
 ) -> Scenario:
-    """Read a scenario file, optionally with another map and a fixed start pose (map frame)."""
-    scenario = read_scenario(path)
-    if map_path is not None:
-        scenario = dataclasses.replace(scenario, map=read_map(map_path))
-    if start is not None:
-        scenario = dataclasses.replace(scenario, start=start)
-    return scenario
+    """Read a scenario file, optionally with another map and a fixed start pose (map frame).
+    The scenario is validated against the map and start it will run with, so an override gets
+    every check the file's own values get (finite, inside the map and its walls)."""
+    pose = None if start is None else (start.x, start.y, start.a)
+    return read_scenario(path, map_path=map_path, start=pose)
+
+
+def check_duration(duration_s: float | None) -> None:
+    """Refuse a recording length that is not a finite number of seconds > 0."""
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
+        raise RecordError(f"--duration {duration_s:g}: must be a finite number of seconds > 0")
+
+
+def stack_for(
+    scenario: Scenario, stack: str | None = None, registry: Registry | None = None
+) -> str:
+    """The stack a recording of ``scenario`` runs: ``stack`` when given, else the scenario's
+    own, else the stack named after its mission. The escape room's is the built-in ``escape``;
+    another mission's is used once a stack of that name is registered (looked up by name, so a
+    plugin or a later built-in works without a change here). Until then it is an error, so a
+    hospital run never silently drives the escape-room stack."""
+    if stack is not None:
+        return stack
+    if scenario.stack is not None:
+        return scenario.stack
+    mission = scenario.mission.value
+    if scenario.mission is MissionKind.escape:
+        return "escape"
+    reg = registry if registry is not None else default_registry()
+    if mission in reg.names("stack")["stack"]:
+        return mission
+    raise MissionStackError(
+        f"{scenario.source or scenario.name}: mission {mission!r} has no stack of its own yet; "
+        "pass --stack escape to run the escape-room stack there"
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class PreparedRun:
+    """A scenario that passed every check a recording makes, with the stack to run on it."""
+
+    spec: StackSpec
+    stack: Stack
+
+
+def prepare_run(
+    scenario: Scenario,
+    *,
+    stack: str | None = None,
+    components: Mapping[str, str] | None = None,
+    params: Sequence[tuple[str, str]] = (),
+    seed: int | None = None,
+    registry: Registry | None = None,
+) -> PreparedRun:
+    """Every check ``pico record`` makes before it simulates (``pico map check`` makes the
+    same): the simulator can build the world (a free start pose, or one it can draw), a stack is
+    chosen for the mission (:func:`stack_for`), and the stack builds with the parameters.
+    Raises a ``PicoError`` subclass naming what is wrong."""
+    build_world(scenario)
+    spec = StackSpec(
+        stack=stack_for(scenario, stack, registry),
+        components=tuple(sorted((components or {}).items())),
+        params=(*scenario.params, *params),
+        seed=scenario.seed if seed is None else seed,
+    )
+    robot_stack = build_stack(
+        spec,
+        known_map=scenario.map,
+        waypoints=scenario.waypoints,
+        mission=scenario.cabinet_order,
+        registry=registry,
+    )
+    return PreparedRun(spec, robot_stack)
 
 
 def scenario_attachments(scenario: Scenario) -> dict[str, bytes]:
@@ -109,23 +198,15 @@ def record(
 ) -> RecordResult:
     """Simulate ``scenario`` with the stack the arguments describe and log the run to ``out``.
 
-    ``stack`` defaults to the scenario's stack, else ``"escape"``; ``params`` are ``(dotted key,
-    value)`` overrides applied after the scenario's own; ``seed`` defaults to the scenario's.
-    Raises ``PicoError`` subclasses for bad specs, scenarios or an existing output.
+    ``stack`` defaults as :func:`stack_for` says; ``params`` are ``(dotted key, value)``
+    overrides applied after the scenario's own; ``seed`` defaults to the scenario's. Raises
+    ``PicoError`` subclasses for a bad duration, spec, scenario or an existing output.
     """
-    root_seed = scenario.seed if seed is None else seed
-    spec = StackSpec(
-        stack=stack or scenario.stack or "escape",
-        components=tuple(sorted((components or {}).items())),
-        params=(*scenario.params, *params),
-        seed=root_seed,
-    )
-    robot_stack = build_stack(
-        spec,
-        known_map=scenario.map,
-        waypoints=scenario.waypoints,
-        mission=scenario.cabinet_order,
-    )
+    check_duration(duration_s)
+    prepared = prepare_run(scenario, stack=stack, components=components, params=params, seed=seed)
+    spec = prepared.spec
+    robot_stack = prepared.stack
+    root_seed = spec.seed
     commit, dirty = git_revision(Path(pico_stack.__file__).parent)
     metadata = RunMetadata(
         source=Source.sim,

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from pico_replay.cli._common import err_console, handle_errors
 
@@ -26,7 +27,7 @@ def demo(
     from pico_replay.demo import run_demo
     from pico_replay.report import print_summary
 
-    result = run_demo(out_dir, force=force, say=err_console.print)
+    result = run_demo(out_dir, force=force, say=lambda text: err_console.print(escape(text)))
     console = Console(highlight=False, soft_wrap=True)
     console.print("\nopen-loop replay of the recorded ticks with the fix:")
     print_summary(result.open_loop, console, name=result.stuck_log.name)
@@ -34,5 +35,6 @@ def demo(
     print_summary(result.verdict, console, name=result.fixed_log.name)
     console.print(
         f"\nwrote {result.stuck_log}, {result.fixed_log}, {result.diff_json} and {result.rrd}"
-        f"\nopen the recording with: rerun {result.rrd}"
+        f"\nopen the recording with: rerun {result.rrd}",
+        markup=False,
     )

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
+from rich.markup import escape
 
 from pico_replay.cli._common import err_console, fail, handle_errors, key_values
 from pico_replay.files import atomic_write
@@ -95,14 +96,19 @@ def check(
     params = _params(set_)
     logs = discover(list(directory or [DEFAULT_DIR]))
     working = working_revision()
-    out = err_console.print if as_json else typer.echo
+
+    def out(line: str) -> None:
+        if as_json:
+            err_console.print(escape(line))
+        else:
+            typer.echo(line)
 
     def show(result: LogResult) -> None:
         for line in [result.headline(), *result.divergence_lines()]:
             out(line)
         note = result.provenance_note(working)
         if note is not None:
-            err_console.print(note)
+            err_console.print(escape(note))
 
     started = time.perf_counter()
     suite = run_checks(logs, params, jobs=jobs, ray_address=ray, working=working, on_result=show)
@@ -112,8 +118,11 @@ def check(
     else:
         typer.echo(suite.summary_line())
     err_console.print(
-        f"checked {len(logs)} logs in {wall:.2f} s against the working tree at {working.label()}"
-        + (f" with {' '.join('--set ' + k + '=' + v for k, v in params)}" if params else "")
+        escape(
+            f"checked {len(logs)} logs in {wall:.2f} s against the working tree at "
+            f"{working.label()}"
+            + (f" with {' '.join('--set ' + k + '=' + v for k, v in params)}" if params else "")
+        )
     )
     if junit is not None:
         data = junit_xml([(r.path.stem, r.diff) for r in suite.results], suite_name="pico-golden")
@@ -202,7 +211,7 @@ def update(
             try:
                 plan = stage_update(log, resimulate=resimulate, params=params)
             except Exception as err:
-                err_console.print(f"[red]error:[/] {log.name}: {err}", markup=True)
+                err_console.print(f"[red]error:[/] {escape(f'{log.name}: {err}')}", markup=True)
                 failed = True
                 continue
             plans.append(plan)
@@ -266,7 +275,7 @@ def add(
     )
     size_kb = result.log.stat().st_size / 1024
     typer.echo(f"added {result.log} ({result.ticks} ticks, {size_kb:.0f} KiB): {result.covers}")
-    err_console.print(f"tolerances {result.tolerances}; README line in {result.readme}")
+    err_console.print(escape(f"tolerances {result.tolerances}; README line in {result.readme}"))
 
 
 @app.command("coverage")

@@ -19,6 +19,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+from rich.markup import escape
 
 from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
 
@@ -102,7 +103,7 @@ def record(
         transient=True,
     )
     task = bar.add_task(
-        loaded.name, total=max(duration or loaded.time_limit_s, 1e-9), rtf="", state=""
+        escape(loaded.name), total=max(duration or loaded.time_limit_s, 1e-9), rtf="", state=""
     )
 
     def on_progress(p: RunProgress) -> None:
@@ -111,7 +112,7 @@ def record(
                 task,
                 completed=p.sim_s,
                 rtf=f"×{p.real_time_factor:.1f} real time",
-                state=p.state or "",
+                state=escape(p.state or ""),
             )
 
     previous = signal.signal(signal.SIGINT, on_sigint)
@@ -140,7 +141,9 @@ def record(
     )
     typer.echo(f"{result.path}: {result.ticks} ticks, {result.end_reason}, {summary}")
     if result.interrupted:
-        err_console.print(f"interrupted: {result.path} is finished and valid up to the last tick")
+        err_console.print(
+            f"interrupted: {escape(str(result.path))} is finished and valid up to the last tick"
+        )
         raise typer.Exit(code=130)
 
 
@@ -159,9 +162,11 @@ def _render(log: LogInfo) -> None:
     data = log.to_json()
     out = Console(highlight=False, soft_wrap=True)
     meta = log.summary.metadata
-    out.print(f"[bold]{data['path']}[/]")
+    out.print(f"[bold]{escape(str(data['path']))}[/]")
     out.print(f"  duration   {data['duration_s']:.3f} s, {data['ticks']} ticks")
-    out.print(f"  source     {_fmt(data['source'])}   scenario {_fmt(data['scenario'])}")
+    out.print(
+        f"  source     {_fmt(data['source'])}   scenario {_fmt(data['scenario'])}", markup=False
+    )
     commit = data["git_commit"]
     if commit is not None and data["git_dirty"]:
         commit = f"{commit} (dirty)"
@@ -173,13 +178,18 @@ def _render(log: LogInfo) -> None:
         for key, value in meta.extra.items():
             out.print(f"  {key:<10} {value}", markup=False)
     if data["attachments"]:
-        out.print(f"  attached   {', '.join(data['attachments'])}")
+        out.print(f"  attached   {', '.join(data['attachments'])}", markup=False)
     topics = Table(title=None, box=None, pad_edge=False)
     for column in ("topic", "type", "count", "rate Hz"):
         topics.add_column(column, justify="right" if column in ("count", "rate Hz") else "left")
     for topic, t in data["topics"].items():
         rate = t["rate_hz"]
-        topics.add_row(topic, t["type"], str(t["count"]), "—" if rate is None else f"{rate:.2f}")
+        topics.add_row(
+            escape(topic),
+            escape(t["type"]),
+            str(t["count"]),
+            "—" if rate is None else f"{rate:.2f}",
+        )
     out.print(topics)
     o = data["outcome"]
     cabinets = o["cabinets_visited"]
@@ -189,7 +199,8 @@ def _render(log: LogInfo) -> None:
     out.print(
         f"  outcome    escaped {_fmt(o['escaped'])}, mission complete "
         f"{_fmt(o['mission_complete'])}, cabinets {_fmt(cabinets)}, collisions "
-        f"{_fmt(o['collisions'])}, time {_fmt(o['time_s'])} s{derived}"
+        f"{_fmt(o['collisions'])}, time {_fmt(o['time_s'])} s{derived}",
+        markup=False,
     )
     if data["fsm"]:
         timeline = Table(box=None, pad_edge=False)
@@ -197,7 +208,10 @@ def _render(log: LogInfo) -> None:
             timeline.add_column(column, justify="right" if column.endswith(" s") else "left")
         for run in data["fsm"]:
             timeline.add_row(
-                run["machine"], run["state"], f"{run['from_s']:.2f}", f"{run['to_s']:.2f}"
+                escape(run["machine"]),
+                escape(run["state"]),
+                f"{run['from_s']:.2f}",
+                f"{run['to_s']:.2f}",
             )
         out.print(timeline)
 
@@ -217,10 +231,13 @@ def info(
         _render(result)
     summary = result.summary
     if not result.is_pico_log:
-        err_console.print(f"warning: {log}: not a pico log (no /pico/tick); try `pico import`")
+        err_console.print(
+            f"warning: {escape(str(log))}: not a pico log (no /pico/tick); try `pico import`"
+        )
     if summary.incomplete:
         err_console.print(
-            f"[yellow]warning:[/] {log}: {summary.problem}; recovered {summary.tick_count} ticks "
+            f"[yellow]warning:[/] {escape(f'{log}: {summary.problem}')}; recovered "
+            f"{summary.tick_count} ticks "
             "from its complete chunks"
         )
         raise typer.Exit(code=3)
@@ -265,7 +282,7 @@ def import_command(
         compression=Compression(compression.value),
     )
     for warning in result.warnings:
-        err_console.print(f"[yellow]warning:[/] {bag}: {warning}")
+        err_console.print(f"[yellow]warning:[/] {escape(f'{bag}: {warning}')}")
     typer.echo(
         f"{result.path}: {result.ticks} ticks from {result.scans} scans, "
         f"{result.odometry} odometry and {result.commands} command messages"

@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
 import numpy as np
 import typer
 from numpy.typing import NDArray
+from rich.markup import escape
 
 from pico_replay.cli._common import check_output, err_console, fail, handle_errors
 from pico_replay.files import atomic_write
 from pico_stack.errors import PicoError
 from pico_stack.maps import MapFile, Scenario, VectorMap, WaypointGraph, read_any
+from pico_stack.viz.map_plot import MAX_IMAGE_SIDE_PX, MapView
 
-__all__ = ["app", "summary"]
+__all__ = ["app", "check_file", "summary"]
 
 app = typer.Typer(
     name="map",
@@ -54,21 +57,48 @@ def summary(path: Path, item: MapFile) -> str:
     )
 
 
+def check_file(path: Path, stack: str | None) -> tuple[MapFile, str | None]:
+    """Read ``path`` and, for a scenario, make every check ``pico record`` makes
+    (:func:`pico_replay.record.prepare_run`). Returns the item and a warning, if any: a
+    scenario whose mission has no stack of its own yet is valid, but ``pico record`` needs
+    ``--stack`` for it, so it is checked with the escape-room stack that option would name."""
+    from pico_replay.record import MissionStackError, prepare_run
+
+    item = read_any(path)
+    if not isinstance(item, Scenario):
+        return item, None
+    try:
+        prepare_run(item, stack=stack)
+    except MissionStackError as exc:
+        prepare_run(item, stack="escape")
+        return item, f"{exc} (checked with --stack escape)"
+    return item, None
+
+
 @app.command("check")
 def check(
     files: Annotated[
         list[Path], typer.Argument(help="Map (JSON or heightmap), waypoint or scenario files.")
     ],
+    stack: Annotated[
+        str | None,
+        typer.Option(help="Check scenarios with this stack, as `pico record --stack` would."),
+    ] = None,
 ) -> None:
-    """Validate each file and print a one-line summary; exit 2 if any file is bad."""
+    """Validate each file and print a one-line summary; exit 2 if any file is bad.
+
+    A scenario gets every check `pico record` makes: its start is free, its parameters and
+    stack are valid."""
     bad = 0
     for path in files:
         try:
-            item = read_any(path)
+            item, warning = check_file(path, stack)
         except PicoError as exc:
-            err_console.print(f"[red]error:[/] {exc}", markup=True, highlight=False)
+            err_console.print(f"[red]error:[/] {escape(str(exc))}", markup=True, highlight=False)
             bad += 1
             continue
+        if warning is not None:
+            err_console.print(f"[yellow]warning:[/] {escape(warning)}", markup=True)
         typer.echo(summary(path, item))
     if bad:
         raise typer.Exit(code=2)
@@ -92,16 +122,25 @@ def preview(
     ],
     *,
     out_dir: Annotated[Path, typer.Option("-o", "--out", help="Folder for the PNG files.")],
-    px_per_m: Annotated[float, typer.Option(help="Pixels per metre (before size capping).")] = 80.0,
-    max_side: Annotated[int, typer.Option(help="Largest image side in pixels.")] = 1600,
+    px_per_m: Annotated[
+        float, typer.Option(help="Pixels per metre (before the image is fitted to --max-side).")
+    ] = 80.0,
+    max_side: Annotated[
+        int, typer.Option(help=f"Largest image side in pixels, 16 to {MAX_IMAGE_SIDE_PX}.")
+    ] = 1600,
     ids: Annotated[bool, typer.Option(help="Label waypoints with their ids.")] = True,
     force: Annotated[bool, typer.Option(help="Overwrite existing previews.")] = False,
 ) -> None:
     """Draw each map or scenario to OUT/<file stem>.png and print the paths written."""
     from pico_stack.viz import render_map, render_scenario
 
-    if px_per_m <= 0 or max_side < 16:
-        raise fail("--px-per-m must be > 0 and --max-side at least 16")
+    if not (math.isfinite(px_per_m) and px_per_m > 0):
+        raise fail(f"--px-per-m {px_per_m:g}: must be a finite number > 0")
+    if not 16 <= max_side <= MAX_IMAGE_SIDE_PX:
+        raise fail(
+            f"--max-side {max_side}: must be between 16 and {MAX_IMAGE_SIDE_PX} pixels "
+            "(the largest preview is that many pixels a side)"
+        )
     items = [(path, read_any(path)) for path in files]
     for path, item in items:
         if isinstance(item, WaypointGraph):
@@ -112,7 +151,16 @@ def preview(
     for target in targets:
         check_output(target, force)
     out_dir.mkdir(parents=True, exist_ok=True)
-    for (_, item), target in zip(items, targets, strict=True):
+    for (path, item), target in zip(items, targets, strict=True):
+        vector_map = item.map if isinstance(item, Scenario) else item
+        if isinstance(vector_map, VectorMap):
+            view = MapView.fit(vector_map.bounds(), px_per_m, max_side_px=max_side)
+            if view.px_per_m < px_per_m:
+                err_console.print(
+                    f"note: {escape(str(path))}: drawn at {view.px_per_m:.3g} px/m to fit "
+                    f"--max-side {max_side} ({view.size[0]} × {view.size[1]} pixels)",
+                    markup=True,
+                )
         if isinstance(item, Scenario):
             image = render_scenario(item, px_per_m=px_per_m, max_side_px=max_side, show_ids=ids)
         elif isinstance(item, VectorMap):

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
+from rich.markup import escape
 
 from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
 
@@ -159,9 +160,11 @@ def replay(
     wall = time.perf_counter() - started
     span_s = _span_s(cand.records)
     err_console.print(
-        f"replayed {len(cand.records)} ticks ({span_s:.1f} s of log) with {cand.label} in "
-        f"{wall:.2f} s ({span_s / wall if wall > 0 else 0:.0f}x real time)"
-        + (f"; wrote {out}" if out is not None else "")
+        escape(
+            f"replayed {len(cand.records)} ticks ({span_s:.1f} s of log) with {cand.label} in "
+            f"{wall:.2f} s ({span_s / wall if wall > 0 else 0:.0f}x real time)"
+            + (f"; wrote {out}" if out is not None else "")
+        )
     )
     if cand.records and window.start is not None:
         warm = {"full": "every earlier tick", "none": "none, cold start"}.get(
@@ -169,7 +172,7 @@ def replay(
         )
         err_console.print(f"window starts at tick {cand.records[0].tick.index}; warm-up: {warm}")
     if cand.outcome is not None:
-        err_console.print(f"candidate outcome: {_outcome_text(cand.outcome)}")
+        err_console.print(escape(f"candidate outcome: {_outcome_text(cand.outcome)}"))
 
     if not comparing:
         _maybe_rrd(rrd, log, {"run": cand.records}, None)
@@ -215,7 +218,7 @@ def replay(
         closed_loop=outcomes,
         judge=("closed_loop",) if closed_loop else None,
     )
-    err_console.print(f"baseline: {base.label}; candidate: {cand.label}")
+    err_console.print(escape(f"baseline: {base.label}; candidate: {cand.label}"))
     if as_json:
         typer.echo(dumps(verdict))
     else:
@@ -279,7 +282,7 @@ def _maybe_rrd(
     if isinstance(diff, dict) and diff.get("tick") is not None:
         # rerun blueprints cannot place the time cursor; the time panel selects around it.
         where = f" (opens with the ticks around the first divergence, {diff['tick']}, selected)"
-    err_console.print(f"wrote {rrd}{where}; open it with: rerun {rrd}")
+    err_console.print(escape(f"wrote {rrd}{where}; open it with: rerun {rrd}"))
 
 
 @handle_errors

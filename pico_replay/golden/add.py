@@ -18,7 +18,7 @@ from pico_replay.errors import OutputExistsError
 from pico_replay.files import atomic_write
 from pico_replay.golden.suite import GoldenError
 from pico_replay.log.reader import LogReader
-from pico_replay.record import load_scenario, record
+from pico_replay.record import check_duration, load_scenario, record
 from pico_replay.run.records import Outcome, TickRecord
 
 __all__ = [
@@ -131,7 +131,9 @@ def add_golden(
     """Record ``scenario`` into ``directory/NAME.mcap`` (NAME defaults to the scenario's name),
     write ``NAME.toml`` with :data:`DEFAULT_TOLERANCES` unless it exists, and its README line.
 
-    Raises :class:`OutputExistsError` if the log exists and not ``force``."""
+    Raises :class:`OutputExistsError` if the log exists and not ``force``, and a ``PicoError``
+    for a ``duration_s`` that is not a finite number > 0, before anything is written."""
+    check_duration(duration_s)
     loaded = load_scenario(scenario)
     stem = name or loaded.name
     if not _NAME.match(stem):

@@ -16,7 +16,26 @@ from numpy.typing import NDArray
 
 from pico_stack.maps.model import Scenario, VectorMap, WaypointGraph
 
-__all__ = ["MapView", "render_map", "render_scenario"]
+__all__ = [
+    "MAX_GRID_LINES",
+    "MAX_IMAGE_SIDE_PX",
+    "MapView",
+    "grid_step_m",
+    "render_map",
+    "render_scenario",
+]
+
+#: The largest image side a preview may have, in pixels (8192² BGR is 192 MiB).
+MAX_IMAGE_SIDE_PX = 8192
+
+#: At most this many grid lines are drawn along each axis; the grid coarsens to 2, 5, 10, 20 … m.
+MAX_GRID_LINES = 200
+
+#: The smallest image side in pixels: a tiny ``px_per_m`` still gives a readable picture.
+_MIN_SIDE_PX = 16
+
+#: Pixel coordinates handed to OpenCV are clamped to this magnitude (int32 drawing arithmetic).
+_MAX_PIXEL = 1 << 28
 
 FloatArray = NDArray[np.float64]
 Image = NDArray[np.uint8]
@@ -61,11 +80,22 @@ class MapView:
         max_side_px: int = 1600,
     ) -> MapView:
         """A view of ``bounds = (xmin, ymin, xmax, ymax)`` with ``margin_m`` around it, scaled
-        down when the larger side would exceed ``max_side_px``."""
+        down when the larger side would exceed ``max_side_px`` (at most
+        :data:`MAX_IMAGE_SIDE_PX`) and up when it would be under 16 pixels. Raises
+        ``ValueError`` for a scale or bounds that are not finite and positive."""
+        if not (math.isfinite(px_per_m) and px_per_m > 0):
+            raise ValueError(f"px_per_m must be finite and > 0, got {px_per_m!r}")
+        if not all(math.isfinite(v) for v in (*bounds, margin_m)):
+            raise ValueError(f"map bounds must be finite, got {bounds!r}")
+        side = min(max_side_px, MAX_IMAGE_SIDE_PX)
         xmin, ymin, xmax, ymax = bounds
         w_m, h_m = xmax - xmin + 2 * margin_m, ymax - ymin + 2 * margin_m
-        scale = min(px_per_m, max_side_px / max(w_m, h_m))
-        size = (math.ceil(w_m * scale), math.ceil(h_m * scale))
+        longest = max(w_m, h_m, 1e-9)
+        scale = max(min(px_per_m, side / longest), min(_MIN_SIDE_PX, side) / longest)
+        size = (
+            min(max(math.ceil(w_m * scale), 1), side),
+            min(max(math.ceil(h_m * scale), 1), side),
+        )
         return cls(scale, xmin - margin_m, ymax + margin_m, size)
 
     def px(self, xy: FloatArray) -> NDArray[np.int32]:
@@ -73,11 +103,24 @@ class MapView:
         p = np.asarray(xy, dtype=np.float64)
         col = (p[..., 0] - self.x_left) * self.px_per_m
         row = (self.y_top - p[..., 1]) * self.px_per_m
-        return np.rint(np.stack([col, row], axis=-1)).astype(np.int32)
+        pixels = np.clip(np.rint(np.stack([col, row], axis=-1)), -_MAX_PIXEL, _MAX_PIXEL)
+        return pixels.astype(np.int32)
 
     def pt(self, xy: FloatArray) -> tuple[int, int]:
         c, r = self.px(xy)
         return int(c), int(r)
+
+
+def grid_step_m(width_m: float, height_m: float, px_per_m: float) -> float:
+    """The grid spacing in metres: 1, 2 or 5 × 10ⁿ, at least 1 m, with at most
+    :data:`MAX_GRID_LINES` lines along either side and lines at least 4 pixels apart."""
+    need = max(1.0, max(width_m, height_m) / MAX_GRID_LINES, 4.0 / px_per_m)
+    exponent = math.floor(math.log10(need))
+    for mantissa in (1.0, 2.0, 5.0, 10.0):
+        step = mantissa * 10.0**exponent
+        if step >= need:
+            return step
+    return 10.0 ** (exponent + 1)
 
 
 def _box(center: FloatArray, heading_rad: float, length_m: float, width_m: float) -> FloatArray:
@@ -132,14 +175,15 @@ def render_map(
         tip = pose_xy + length_m * np.array([math.cos(heading), math.sin(heading)])
         cv2.arrowedLine(img, view.pt(pose_xy), view.pt(tip), color, 2, aa, tipLength=0.3)
 
-    # 1 m grid, anchored at whole metres.
+    # A grid of whole metres (coarser on large maps or small scales), anchored at multiples.
     x0, y1 = view.x_left, view.y_top
     x1, y0 = x0 + width / s, y1 - height / s
-    for gx in range(math.ceil(x0), math.floor(x1) + 1):
-        c = view.pt(np.array([gx, 0.0]))[0]
+    step = grid_step_m(x1 - x0, y1 - y0, s)
+    for k in range(math.ceil(x0 / step), math.floor(x1 / step) + 1):
+        c = view.pt(np.array([k * step, 0.0]))[0]
         cv2.line(img, (c, 0), (c, height - 1), _GRID, 1)
-    for gy in range(math.ceil(y0), math.floor(y1) + 1):
-        r = view.pt(np.array([0.0, gy]))[1]
+    for k in range(math.ceil(y0 / step), math.floor(y1 / step) + 1):
+        r = view.pt(np.array([0.0, k * step]))[1]
         cv2.line(img, (0, r), (width - 1, r), _GRID, 1)
 
     for area in vector_map.start_areas:
@@ -200,9 +244,9 @@ def render_map(
 
     title = vector_map.name if scenario is None else f"{scenario.name} ({scenario.mission.value})"
     cv2.putText(img, title, (8, 20), font, 0.55, _TEXT, 1, aa_text)
-    bar = round(s)  # 1 m scale bar, bottom left
+    bar = round(step * s)  # scale bar of one grid step, bottom left
     cv2.line(img, (8, height - 10), (8 + bar, height - 10), _TEXT, 2)
-    cv2.putText(img, "1 m", (12 + bar, height - 6), font, 0.4, _TEXT, 1, aa_text)
+    cv2.putText(img, f"{step:g} m", (12 + bar, height - 6), font, 0.4, _TEXT, 1, aa_text)
     return img
 
 
