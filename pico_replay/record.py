@@ -28,7 +28,7 @@ from pico_replay.log.writer import Compression, LogWriter
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack
 from pico_replay.sim.world import build_world
-from pico_stack.errors import PicoError
+from pico_stack.errors import MapError, ParamError, PicoError, RegistryError
 from pico_stack.geometry import Pose2
 from pico_stack.maps.files import read_scenario
 from pico_stack.maps.model import MissionKind, Scenario
@@ -148,6 +148,7 @@ def prepare_run(
     chosen for the mission (:func:`stack_for`), and the stack builds with the parameters.
     Raises a ``PicoError`` subclass naming what is wrong."""
     build_world(scenario)
+    _check_scenario_stack(scenario, registry)
     spec = StackSpec(
         stack=stack_for(scenario, stack, registry),
         components=tuple(sorted((components or {}).items())),
@@ -182,6 +183,22 @@ def _mission(kind: MissionKind) -> Mission | None:
         return None
 
 
+def _check_scenario_stack(scenario: Scenario, registry: Registry | None) -> None:
+    """The scenario's own ``stack`` and ``params`` resolve; errors name the scenario file."""
+    label = scenario.source or scenario.name
+    try:
+        StackSpec(params=scenario.params).resolved_params()
+    except ParamError as err:
+        raise MapError(f"{label}: params: {err}") from err
+    if scenario.stack is not None:
+        try:
+            (registry if registry is not None else default_registry()).resolve(
+                "stack", scenario.stack
+            )
+        except RegistryError as err:
+            raise MapError(f"{label}: stack: {err}") from err
+
+
 def record(
     scenario: Scenario,
     out: Path,
@@ -195,15 +212,21 @@ def record(
     compression: Compression = Compression.zstd,
     progress: Callable[[Progress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    prepared: PreparedRun | None = None,
 ) -> RecordResult:
     """Simulate ``scenario`` with the stack the arguments describe and log the run to ``out``.
 
     ``stack`` defaults as :func:`stack_for` says; ``params`` are ``(dotted key, value)``
-    overrides applied after the scenario's own; ``seed`` defaults to the scenario's. Raises
-    ``PicoError`` subclasses for a bad duration, spec, scenario or an existing output.
+    overrides applied after the scenario's own; ``seed`` defaults to the scenario's. A caller
+    that has already run :func:`prepare_run` with these arguments passes its result as
+    ``prepared``. Raises ``PicoError`` subclasses for a bad duration, spec, scenario or an
+    existing output.
     """
     check_duration(duration_s)
-    prepared = prepare_run(scenario, stack=stack, components=components, params=params, seed=seed)
+    if prepared is None:
+        prepared = prepare_run(
+            scenario, stack=stack, components=components, params=params, seed=seed
+        )
     spec = prepared.spec
     robot_stack = prepared.stack
     root_seed = spec.seed

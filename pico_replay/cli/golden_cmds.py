@@ -247,7 +247,7 @@ def add(
     scenario: Annotated[Path, typer.Argument(help="Scenario JSON to record.", show_default=False)],
     directory: Annotated[Path, typer.Argument(help="The suite's folder.")] = DEFAULT_DIR,
     duration: Annotated[
-        float | None, typer.Option(min=0.0, help="Stop after this many simulated seconds.")
+        float | None, typer.Option(help="Stop after this many simulated seconds (> 0).")
     ] = None,
     seed: Annotated[int | None, typer.Option(help="Root seed (default: the scenario's).")] = None,
     set_: SetOption = None,

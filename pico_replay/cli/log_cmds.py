@@ -62,7 +62,7 @@ def record(
         list[str] | None, typer.Option("--set", help="Parameter override key=value (repeatable).")
     ] = None,
     duration: Annotated[
-        float | None, typer.Option(min=0.0, help="Stop after this many simulated seconds.")
+        float | None, typer.Option(help="Stop after this many simulated seconds (> 0).")
     ] = None,
     map_: Annotated[Path | None, typer.Option("--map", help="Use this map instead.")] = None,
     start: Annotated[
@@ -76,13 +76,16 @@ def record(
 
     from pico_replay.log.writer import Compression
     from pico_replay.record import Progress as RunProgress
-    from pico_replay.record import load_scenario
+    from pico_replay.record import check_duration, load_scenario, prepare_run
     from pico_replay.record import record as record_run
 
     check_output(out, force)
     components = dict(key_values(component, "--component"))
     params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
+    check_duration(duration)
+    # Every check before the progress bar starts, so a refusal is one line on stderr.
+    prepared = prepare_run(loaded, stack=stack, components=components, params=params, seed=seed)
 
     stop_requested = False
 
@@ -130,6 +133,7 @@ def record(
                 compression=Compression(compression.value),
                 progress=on_progress,
                 should_stop=lambda: stop_requested,
+                prepared=prepared,
             )
     finally:
         signal.signal(signal.SIGINT, previous)

@@ -137,10 +137,7 @@ def preview(
     if not (math.isfinite(px_per_m) and px_per_m > 0):
         raise fail(f"--px-per-m {px_per_m:g}: must be a finite number > 0")
     if not 16 <= max_side <= MAX_IMAGE_SIDE_PX:
-        raise fail(
-            f"--max-side {max_side}: must be between 16 and {MAX_IMAGE_SIDE_PX} pixels "
-            "(the largest preview is that many pixels a side)"
-        )
+        raise fail(f"--max-side {max_side}: must be between 16 and {MAX_IMAGE_SIDE_PX} pixels")
     items = [(path, read_any(path)) for path in files]
     for path, item in items:
         if isinstance(item, WaypointGraph):

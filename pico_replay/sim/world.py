@@ -119,7 +119,7 @@ def build_world(scenario: Scenario, config: SimConfig | None = None) -> World:
     for index, is_open in scenario.door_open:
         if not 0 <= index < len(door_open):
             raise SimError(
-                f"scenario {scenario.name!r}: door_open names door {index}, "
+                f"{_label(scenario)}: door_open names door {index}, "
                 f"but the map has {len(door_open)} doors"
             )
         door_open[index] = is_open
@@ -187,7 +187,7 @@ def _resolve_start(scenario: Scenario, world: World) -> Pose2:
         start = scenario.start
         if start_in_collision(world, start):
             raise SimError(
-                f"scenario {scenario.name!r}: start pose ({start.x:.3f}, {start.y:.3f}, "
+                f"{_label(scenario)}: start pose ({start.x:.3f}, {start.y:.3f}, "
                 f"{start.a:.3f}) is in collision"
             )
         return start
@@ -197,15 +197,14 @@ def _resolve_start(scenario: Scenario, world: World) -> Pose2:
     regions = tuple(np.asarray(r, dtype=np.float64).reshape(-1, 2) for r in regions)
     if not regions:
         raise SimError(
-            f"scenario {scenario.name!r}: no start pose, no start_region and the map "
-            "has no start area"
+            f"{_label(scenario)}: no start pose, no start_region and the map has no start area"
         )
     rng = np.random.Generator(
         np.random.PCG64(np.random.SeedSequence(scenario.seed, spawn_key=START_STREAM_KEY))
     )
     areas = np.array([_polygon_area(r) for r in regions])
     if not bool((areas > 0).any()):
-        raise SimError(f"scenario {scenario.name!r}: the start area has zero area")
+        raise SimError(f"{_label(scenario)}: the start area has zero area")
     weights = areas / areas.sum()
     for _ in range(_MAX_START_DRAWS):
         region = regions[int(rng.choice(len(regions), p=weights))]
@@ -217,9 +216,12 @@ def _resolve_start(scenario: Scenario, world: World) -> Pose2:
         pose = Pose2(float(point[0]), float(point[1]), heading)
         if not start_in_collision(world, pose):
             return pose
-    raise SimError(
-        f"scenario {scenario.name!r}: no collision-free start pose found in the start area"
-    )
+    raise SimError(f"{_label(scenario)}: no collision-free start pose found in the start area")
+
+
+def _label(scenario: Scenario) -> str:
+    """How a message names ``scenario``: its file, else its name."""
+    return scenario.source if scenario.source else f"scenario {scenario.name!r}"
 
 
 def _polygon_area(polygon: FloatArray) -> float:

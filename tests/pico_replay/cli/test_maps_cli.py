@@ -31,7 +31,11 @@ def test_check_prints_one_summary_line_per_file() -> None:
     assert "hospital on map 'hospital2020'" in lines[2]
     assert "[0, 3, 5]" in lines[2]
     assert "4 doors" in lines[3]
-    assert result.stderr == ""
+    # The hospital scenario is valid, but `pico record` needs --stack for it (no hospital stack).
+    assert result.stderr.splitlines() == [
+        f"warning: {files[2]}: mission 'hospital' has no stack of its own yet; pass --stack "
+        "escape to run the escape-room stack there (checked with --stack escape)"
+    ]
 
 
 def test_check_of_a_bad_file_is_one_stderr_line_and_exit_2(tmp_path: Path) -> None:
