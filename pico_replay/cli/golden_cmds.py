@@ -250,6 +250,9 @@ def add(
         float | None, typer.Option(help="Stop after this many simulated seconds (> 0).")
     ] = None,
     seed: Annotated[int | None, typer.Option(help="Root seed (default: the scenario's).")] = None,
+    stack: Annotated[
+        str | None, typer.Option(help="Stack name or module:attr (default: the mission's).")
+    ] = None,
     set_: SetOption = None,
     name: Annotated[
         str | None, typer.Option(help="File stem of the log (default: the scenario's name).")
@@ -272,6 +275,7 @@ def add(
         seed=seed,
         params=_params(set_),
         force=force,
+        stack=stack,
     )
     size_kb = result.log.stat().st_size / 1024
     typer.echo(f"added {result.log} ({result.ticks} ticks, {size_kb:.0f} KiB): {result.covers}")

@@ -18,7 +18,7 @@ from pico_replay.errors import OutputExistsError
 from pico_replay.files import atomic_write
 from pico_replay.golden.suite import GoldenError
 from pico_replay.log.reader import LogReader
-from pico_replay.record import check_duration, load_scenario, record
+from pico_replay.record import check_duration, load_scenario, record, stack_for
 from pico_replay.run.records import Outcome, TickRecord
 
 __all__ = [
@@ -127,9 +127,11 @@ def add_golden(
     seed: int | None = None,
     params: Sequence[tuple[str, str]] = (),
     force: bool = False,
+    stack: str | None = None,
 ) -> AddResult:
     """Record ``scenario`` into ``directory/NAME.mcap`` (NAME defaults to the scenario's name),
     write ``NAME.toml`` with :data:`DEFAULT_TOLERANCES` unless it exists, and its README line.
+    ``stack`` is the stack to record with (default as :func:`pico_replay.record.stack_for`).
 
     Raises :class:`OutputExistsError` if the log exists and not ``force``, and a ``PicoError``
     for a ``duration_s`` that is not a finite number > 0, before anything is written."""
@@ -141,8 +143,11 @@ def add_golden(
     log = directory / f"{stem}.mcap"
     if log.exists() and not force:
         raise OutputExistsError(f"{log}: exists already (use --force to re-record it)")
+    stack = stack_for(loaded, stack)  # a mission without a stack is refused before any write
     directory.mkdir(parents=True, exist_ok=True)
-    result = record(loaded, log, params=params, seed=seed, duration_s=duration_s, force=force)
+    result = record(
+        loaded, log, stack=stack, params=params, seed=seed, duration_s=duration_s, force=force
+    )
     tolerances = log.with_suffix(".toml")
     if not tolerances.exists():
         tolerances.write_text(DEFAULT_TOLERANCES, encoding="utf-8")

@@ -117,6 +117,17 @@ def test_record_of_a_hospital_scenario_needs_a_stack(tmp_path: Path) -> None:
         ["record", str(HOSPITAL), "-o", str(out), "--duration", "0.2", "--stack", "escape"],
     )
     assert result.exit_code == 0, result.output
+    suite = tmp_path / "suite"
+    refused = runner.invoke(app, ["golden", "add", str(HOSPITAL), str(suite), "--duration", "0.2"])
+    assert refused.exit_code == 2
+    assert one_error_line(refused) == f"error: {HOSPITAL}: {NO_STACK}"
+    assert not suite.exists(), "nothing is written"
+    added = runner.invoke(
+        app,
+        ["golden", "add", str(HOSPITAL), str(suite), "--duration", "0.2", "--stack", "escape"],
+    )
+    assert added.exit_code == 0, added.output
+    assert (suite / "hospital2019.mcap").is_file()
 
 
 def test_a_registered_mission_stack_is_used_by_name() -> None:
