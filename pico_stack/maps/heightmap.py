@@ -18,6 +18,10 @@ simulator converts door pixels with ``cols - px - 1`` instead of ``px`` (a 1-pix
 upstream in 2023, commit 1bb2138); this reader uses the wall formula for doors too. Door boxes lie
 along world x (heading 0) when taller than wide in the image and along world y (heading pi/2)
 otherwise; ``slide_sign`` is relative to that heading. Single isolated wall pixels give no wall.
+
+Size: at most :data:`MAX_HEIGHTMAP_PIXELS` (4096 × 4096) pixels. The width and height in a PNG,
+PNM or BMP header are checked before the image is decoded, so a small file declaring a giant
+image is refused without allocating it; an empty file or a 0 × 0 image is refused too.
 """
 
 from __future__ import annotations

@@ -569,7 +569,7 @@ def test_a_start_area_of_1000_corners_is_validated(tmp_path: Path) -> None:
     corners = star(1000)
     points = room + corners
     ring = [[4 + k, 4 + (k + 1) % 1000] for k in range(1000)]
-    doc = {
+    doc: dict[str, Any] = {
         "points": [{"x": float(x), "y": float(y)} for x, y in points],
         "walls": [[k, (k + 1) % 4] for k in range(4)],
         "start_area": [ring],

@@ -122,9 +122,11 @@ def assert_valid_map(vector_map: VectorMap) -> None:
 def read_text_and_dict(text: str, doc: Any, source: str) -> None:
     """Parse ``text`` and, as a second way in, build from the decoded ``doc`` (which may hold
     numbers JSON text cannot)."""
-    for attempt in (lambda: parse_vector_map(text, source), lambda: _map_from(doc, source)):
+    for from_text in (True, False):
         try:
-            assert_valid_map(attempt())
+            assert_valid_map(
+                parse_vector_map(text, source) if from_text else _map_from(doc, source)
+            )
         except MapError as err:
             assert_map_error(err, source)
 
