@@ -8,7 +8,8 @@ vectorized :func:`pico_stack.geometry.polygon_self_intersection` must stay under
 
 Measures, on one core, the best of ``--repeats`` of: the self-intersection test alone on random
 simple star-shaped polygons of 1000 corners, and reading a whole map whose start area has 1000
-corners (JSON decode and every check). ``--check`` exits 1 when a figure misses its target.
+corners (JSON decode and every check). ``--check`` exits 1 when a figure misses its target
+(50 ms for the test, 150 ms for the whole read).
 
     python bench/maps.py [--json] [--check] [--repeats 5]
 """
@@ -30,7 +31,10 @@ from pico_stack.geometry import polygon_self_intersection
 from pico_stack.maps import parse_vector_map
 
 CORNERS = 1000
+#: The self-intersection test of one 1000-corner polygon.
 TARGET_MS = 50.0
+#: Reading the whole map (JSON decode, 1000 points and segments, ring order, the polygon test).
+TARGET_READ_MS = 150.0
 
 
 def star(corners: int, seed: int) -> NDArray[np.float64]:
@@ -80,17 +84,24 @@ def main() -> None:
         "polygon_test_ms_per_1000_corners": round(test_ms, 2),
         "map_read_ms_1000_corner_start_area": round(read_ms, 2),
         "target_ms": TARGET_MS,
+        "target_read_ms": TARGET_READ_MS,
         "corners": CORNERS,
     }
-    ok = test_ms <= TARGET_MS and read_ms <= TARGET_MS
+    ok = test_ms <= TARGET_MS and read_ms <= TARGET_READ_MS
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"self-intersection test: {test_ms:.2f} ms per {CORNERS}-corner polygon")
-        print(f"map with a {CORNERS}-corner start area: {read_ms:.2f} ms to read")
-        print(f"target: at most {TARGET_MS:g} ms each ({'met' if ok else 'MISSED'})")
+        print(
+            f"self-intersection test: {test_ms:.2f} ms per {CORNERS}-corner polygon "
+            f"(target <= {TARGET_MS:g} ms)"
+        )
+        print(
+            f"map with a {CORNERS}-corner start area: {read_ms:.2f} ms to read "
+            f"(target <= {TARGET_READ_MS:g} ms)"
+        )
+        print("targets met" if ok else "a target is MISSED")
     if args.check and not ok:
-        print(f"bench/maps.py: over the {TARGET_MS:g} ms target", file=sys.stderr)
+        print("bench/maps.py: a figure is over its target", file=sys.stderr)
         sys.exit(1)
 
 

@@ -53,7 +53,7 @@ def field(parent: str, key: str | int) -> str:
     if isinstance(key, int):
         return f"{parent}[{key}]"
     if len(key) > 60:
-        return f"{parent}[{json.dumps(key[:40])[:-1]}…\"]"
+        return f'{parent}[{json.dumps(key[:40])[:-1]}…"]'
     if not key or not key.isprintable() or key != key.strip():
         return f"{parent}[{json.dumps(key)}]"
     return f"{parent}.{key}" if parent else key

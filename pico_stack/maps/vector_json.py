@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pico_stack.geometry import wrap
-from pico_stack.maps._doc import Doc, PathLike, dump_json, field, read_bytes
+from pico_stack.maps._doc import MAX_COORDINATE_M, Doc, PathLike, dump_json, field, read_bytes
 from pico_stack.maps.model import Cabinet, Door, VectorMap
 
 __all__ = [
@@ -79,15 +79,36 @@ def vector_map_from_dict(d: dict[str, object], source: str = "<map>") -> VectorM
         name = doc.string(d["name"], "name")
 
     raw_points = doc.array(doc.require(d, "points", ""), "points")
-    points = np.zeros((len(raw_points), 2))
+    xy: list[tuple[float, float]] = []
     for k, raw in enumerate(raw_points):
+        # The common case without building field names; anything else gets the checked path.
+        if type(raw) is dict and _plain(raw.get("x")) and _plain(raw.get("y")):
+            xy.append((float(raw["x"]), float(raw["y"])))
+            continue
         where = field("points", k)
         p = doc.obj(raw, where)
-        points[k, 0] = doc.coordinate(doc.require(p, "x", where), field(where, "x"))
-        points[k, 1] = doc.coordinate(doc.require(p, "y", where), field(where, "y"))
+        xy.append(
+            (
+                doc.coordinate(doc.require(p, "x", where), field(where, "x")),
+                doc.coordinate(doc.require(p, "y", where), field(where, "y")),
+            )
+        )
+    points = np.array(xy, dtype=np.float64).reshape(-1, 2)
     n_points = len(raw_points)
 
-    def segment(value: object, where: str) -> tuple[int, int]:
+    def segment(value: object, parent: str, key: int) -> tuple[int, int]:
+        """A wall or ring segment ``value`` at ``parent[key]``."""
+        if type(value) is list and len(value) == 2:
+            i, j = value
+            if (
+                type(i) is int
+                and type(j) is int
+                and 0 <= i < n_points
+                and 0 <= j < n_points
+                and xy[i] != xy[j]
+            ):
+                return i, j
+        where = field(parent, key)
         pair = doc.array(value, where)
         if len(pair) != 2:
             doc.fail(where, f"expected a point-index pair [i, j], got a list of {len(pair)}")
@@ -99,7 +120,7 @@ def vector_map_from_dict(d: dict[str, object], source: str = "<map>") -> VectorM
 
     raw_walls = doc.array(doc.require(d, "walls", ""), "walls")
     walls = np.array(
-        [segment(w, field("walls", k)) for k, w in enumerate(raw_walls)], dtype=np.int64
+        [segment(w, "walls", k) for k, w in enumerate(raw_walls)], dtype=np.int64
     ).reshape(-1, 2)
     if walls.shape[0] == 0:
         doc.fail("walls", "empty: a map needs at least one wall")
@@ -108,7 +129,7 @@ def vector_map_from_dict(d: dict[str, object], source: str = "<map>") -> VectorM
         out = []
         for k, raw in enumerate(doc.array(d[key], key) if key in d else []):
             where = field(key, k)
-            segs = [segment(s, field(where, m)) for m, s in enumerate(doc.array(raw, where))]
+            segs = [segment(s, where, m) for m, s in enumerate(doc.array(raw, where))]
             out.append((where, segs))
         return out
 
@@ -157,6 +178,12 @@ def vector_map_from_dict(d: dict[str, object], source: str = "<map>") -> VectorM
         start_areas=tuple(start_areas),
         source=source,
     )
+
+
+def _plain(value: object) -> bool:
+    """Whether ``value`` is an int or float coordinate that needs no message: finite and inside
+    ``±MAX_COORDINATE_M`` (NaN fails the comparison)."""
+    return type(value) in (int, float) and -MAX_COORDINATE_M < value < MAX_COORDINATE_M  # type: ignore[operator]
 
 
 def _ring_order(doc: Doc, segs: list[tuple[int, int]], where: str) -> list[int]:
