@@ -67,7 +67,7 @@ def record(
         list[str] | None, typer.Option("--set", help="Parameter override key=value (repeatable).")
     ] = None,
     duration: Annotated[
-        float | None, typer.Option(min=0.0, help="Stop after this many simulated seconds.")
+        float | None, typer.Option(help="Stop after this many simulated seconds (> 0).")
     ] = None,
     map_: Annotated[Path | None, typer.Option("--map", help="Use this map instead.")] = None,
     start: Annotated[
@@ -81,13 +81,16 @@ def record(
 
     from pico_replay.log.writer import Compression
     from pico_replay.record import Progress as RunProgress
-    from pico_replay.record import load_scenario
+    from pico_replay.record import check_duration, load_scenario, prepare_run
     from pico_replay.record import record as record_run
 
     check_output(out, force)
     components = dict(key_values(component, "--component"))
     params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
+    check_duration(duration)
+    # Every check before the progress bar starts, so a refusal is one line on stderr.
+    prepared = prepare_run(loaded, stack=stack, components=components, params=params, seed=seed)
 
     stop_requested = False
 
@@ -108,7 +111,7 @@ def record(
         transient=True,
     )
     task = bar.add_task(
-        loaded.name, total=max(duration or loaded.time_limit_s, 1e-9), rtf="", state=""
+        escape(loaded.name), total=max(duration or loaded.time_limit_s, 1e-9), rtf="", state=""
     )
 
     def on_progress(p: RunProgress) -> None:
@@ -117,7 +120,7 @@ def record(
                 task,
                 completed=p.sim_s,
                 rtf=f"×{p.real_time_factor:.1f} real time",
-                state=p.state or "",
+                state=escape(p.state or ""),
             )
 
     previous = signal.signal(signal.SIGINT, on_sigint)
@@ -135,6 +138,7 @@ def record(
                 compression=Compression(compression.value),
                 progress=on_progress,
                 should_stop=lambda: stop_requested,
+                prepared=prepared,
             )
     finally:
         signal.signal(signal.SIGINT, previous)
@@ -146,7 +150,9 @@ def record(
     )
     typer.echo(f"{result.path}: {result.ticks} ticks, {result.end_reason}, {summary}")
     if result.interrupted:
-        err_console.print(f"interrupted: {result.path} is finished and valid up to the last tick")
+        err_console.print(
+            f"interrupted: {escape(str(result.path))} is finished and valid up to the last tick"
+        )
         raise typer.Exit(code=130)
 
 
@@ -165,9 +171,11 @@ def _render(log: LogInfo) -> None:
     data = log.to_json()
     out = Console(highlight=False, soft_wrap=True)
     meta = log.summary.metadata
-    out.print(f"[bold]{data['path']}[/]")
+    out.print(f"[bold]{escape(str(data['path']))}[/]")
     out.print(f"  duration   {data['duration_s']:.3f} s, {data['ticks']} ticks")
-    out.print(f"  source     {_fmt(data['source'])}   scenario {_fmt(data['scenario'])}")
+    out.print(
+        f"  source     {_fmt(data['source'])}   scenario {_fmt(data['scenario'])}", markup=False
+    )
     commit = data["git_commit"]
     if commit is not None and data["git_dirty"]:
         commit = f"{commit} (dirty)"
@@ -179,13 +187,18 @@ def _render(log: LogInfo) -> None:
         for key, value in meta.extra.items():
             out.print(f"  {key:<10} {value}", markup=False)
     if data["attachments"]:
-        out.print(f"  attached   {', '.join(data['attachments'])}")
+        out.print(f"  attached   {', '.join(data['attachments'])}", markup=False)
     topics = Table(title=None, box=None, pad_edge=False)
     for column in ("topic", "type", "count", "rate Hz"):
         topics.add_column(column, justify="right" if column in ("count", "rate Hz") else "left")
     for topic, t in data["topics"].items():
         rate = t["rate_hz"]
-        topics.add_row(topic, t["type"], str(t["count"]), "—" if rate is None else f"{rate:.2f}")
+        topics.add_row(
+            escape(topic),
+            escape(t["type"]),
+            str(t["count"]),
+            "—" if rate is None else f"{rate:.2f}",
+        )
     out.print(topics)
     o = data["outcome"]
     cabinets = o["cabinets_visited"]
@@ -195,7 +208,8 @@ def _render(log: LogInfo) -> None:
     out.print(
         f"  outcome    escaped {_fmt(o['escaped'])}, mission complete "
         f"{_fmt(o['mission_complete'])}, cabinets {_fmt(cabinets)}, collisions "
-        f"{_fmt(o['collisions'])}, time {_fmt(o['time_s'])} s{derived}"
+        f"{_fmt(o['collisions'])}, time {_fmt(o['time_s'])} s{derived}",
+        markup=False,
     )
     if data["fsm"]:
         timeline = Table(box=None, pad_edge=False)
@@ -203,7 +217,10 @@ def _render(log: LogInfo) -> None:
             timeline.add_column(column, justify="right" if column.endswith(" s") else "left")
         for run in data["fsm"]:
             timeline.add_row(
-                run["machine"], run["state"], f"{run['from_s']:.2f}", f"{run['to_s']:.2f}"
+                escape(run["machine"]),
+                escape(run["state"]),
+                f"{run['from_s']:.2f}",
+                f"{run['to_s']:.2f}",
             )
         out.print(timeline)
 
@@ -249,7 +266,8 @@ def info(
         )
     if summary.incomplete:
         err_console.print(
-            f"[yellow]warning:[/] {log}: {summary.problem}; recovered {summary.tick_count} ticks "
+            f"[yellow]warning:[/] {escape(f'{log}: {summary.problem}')}; recovered "
+            f"{summary.tick_count} ticks "
             "from its complete chunks"
         )
         raise typer.Exit(code=3)
