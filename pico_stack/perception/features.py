@@ -95,7 +95,10 @@ class Corner:
     or of a corridor entrance), false when it points away (the inside corner of a room). With the
     scan running counter-clockwise, a corner ``C`` between line ``A→C`` and line ``C→B`` is
     concave when the walk ``A→C→B`` turns left (``cross(C - A, B - C) > 0``) and convex when it
-    turns right; equivalently, a convex corner lies on the robot's side of the chord ``A–B``.
+    turns right: the second wall turns towards the robot's side of the first one at a concave
+    corner. (Not the same as "a convex corner lies on the robot's side of the chord ``A–B``":
+    with the robot close to an inside corner the two walls span more than π of bearing, and the
+    chord passes behind the robot.)
     ``lines`` are the indices of the two lines in :attr:`Features.lines`.
     """
 

@@ -194,17 +194,19 @@ def _see_through(
     points: ScanPoints,
     pa: Vec2,
     pb: Vec2,
-    scan_geometry: tuple[float, float],
+    scan_geometry: tuple[float, float, int],
     params: PerceptionParams,
 ) -> bool:
     """Whether the beams whose bearings lie between ``pa`` and ``pb`` show an opening: none ends
     more than ``dgap`` in front of the line pa–pb, and one returns nothing (or beyond range) or
     ends at least ``min_gap_depth`` beyond it. ``scan_geometry`` is ``(angle_min,
-    angle_increment)`` of the scan."""
-    angle_min, inc = scan_geometry
+    angle_increment, beam count)`` of the scan; bearings outside the field of view have no beam,
+    so they show nothing (an opening reaching behind the scanner is not seen to look out)."""
+    angle_min, inc, beams = scan_geometry
     ia = (math.atan2(pa[1], pa[0]) - angle_min) / inc
     ib = (math.atan2(pb[1], pb[0]) - angle_min) / inc
-    i_lo, i_hi = math.ceil(min(ia, ib)), math.floor(max(ia, ib))
+    i_lo = max(math.ceil(min(ia, ib)), 0)
+    i_hi = min(math.floor(max(ia, ib)), beams - 1)
     if i_hi < i_lo:
         return False
     lo = int(np.searchsorted(points.index, i_lo, side="left"))
@@ -227,10 +229,11 @@ def detect_gaps(
     points: ScanPoints,
     lines: list[Line],
     params: PerceptionParams,
-    scan_geometry: tuple[float, float],
+    scan_geometry: tuple[float, float, int],
 ) -> tuple[Gap, ...]:
     """Openings between subsequent lines (``gapDetect``); ``scan_geometry`` is ``(angle_min,
-    angle_increment)`` of the scan, to find the beams that look through an opening."""
+    angle_increment, beam count)`` of the scan, to find the beams that look through an
+    opening."""
     out: list[Gap] = []
     m = params.gap_margin
     for i in range(len(lines) - 1):
@@ -277,7 +280,8 @@ def perceive(
             if e - s + 1 >= params.min_line_length:
                 kept.append(_line(points, s, e))
     corners = detect_corners(kept, scan.angle_increment >= 0.0)
-    gaps = detect_gaps(points, kept, params, (scan.angle_min, scan.angle_increment))
+    geometry = (scan.angle_min, scan.angle_increment, int(scan.ranges.size))
+    gaps = detect_gaps(points, kept, params, geometry)
     exit_walls: tuple[Line, ...] = ()
     if gaps:
         best = max(gaps, key=lambda g: g.size)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from pico_stack.frames import LaserScan
 from pico_stack.params import PerceptionParams
 from pico_stack.perception import (
+    Features,
     ScanPoints,
     SplitMergePerception,
     perceive,
@@ -34,11 +36,36 @@ def _scan(ranges: np.ndarray) -> LaserScan:
     return LaserScan(0, ANGLE_MIN, ANGLE_INC, 0.01, 10.0, ranges.astype(np.float32))
 
 
-def _same(a, b) -> None:  # type: ignore[no-untyped-def]
+def _same(a: Features, b: Features) -> None:
     assert a.lines == b.lines
     assert a.corners == b.corners
     assert a.gaps == b.gaps
     assert a.exit_walls == b.exit_walls
+
+
+def _close(value: object, expected: object) -> None:
+    if isinstance(expected, float):
+        assert isinstance(value, float)
+        assert value == pytest.approx(expected, rel=0.0, abs=1e-9)
+    elif isinstance(expected, tuple):
+        assert isinstance(value, tuple)
+        assert len(value) == len(expected)
+        for v, e in zip(value, expected, strict=True):
+            _close(v, e)
+    elif dataclasses.is_dataclass(expected):
+        assert type(value) is type(expected)
+        for f in dataclasses.fields(expected):
+            _close(getattr(value, f.name), getattr(expected, f.name))
+    else:
+        assert value == expected
+
+
+def _agree(fast: Features, reference: Features) -> None:
+    """The fast features agree with the reference's: the same lines, corners, gaps and exit
+    walls (indices, counts, kinds exactly; coordinates within 1e-9 m, since the reference
+    computes them by other formulas)."""
+    for name in ("lines", "corners", "gaps", "exit_walls"):
+        _close(getattr(fast, name), getattr(reference, name))
 
 
 def test_unusable_points_are_dropped() -> None:
@@ -94,6 +121,33 @@ def test_corner_of_a_block_is_convex() -> None:
     (c,) = f.corners
     assert c.convex
     assert math.dist(c.point, (1.0, 0.0)) < 0.02
+
+
+def test_inside_corner_close_to_the_robot_is_concave() -> None:
+    # 0.3 m from both walls: the two walls span more than pi of bearing, and the chord between
+    # their far ends passes behind the robot, yet the corner is the inside corner of a room
+    f = perceive(cast([((0.3, -5.0), (0.3, 0.3)), ((0.3, 0.3), (-5.0, 0.3))]), P)
+    (c,) = f.corners
+    assert not c.convex
+    assert math.dist(c.point, (0.3, 0.3)) < 0.02
+
+
+def test_an_opening_reaching_out_of_view_must_be_seen_to_look_out() -> None:
+    # Behind on the right, a wall (x from -1.8 to 0.1) runs out of the field of view at -2 rad
+    # and a nearer wall stands in front of where it goes on. Measured across, the opening
+    # between them reaches behind the scanner; the beams that exist there end on the two walls,
+    # less than min_gap_depth beyond the opening, so nothing shows that it looks out. Beams
+    # outside the field of view were once counted as "returned nothing", which made it a gap.
+    walls = [((-1.8, -3.4), (0.1, -5.3)), ((-0.55, -2.0), (-0.3, -4.0))]
+    params = PerceptionParams(min_gap_depth=1.3)
+    for noise in (0.0, 0.01):
+        scan = cast(walls, noise=noise)
+        f = perceive(scan, params)
+        assert len(f.lines) >= 2
+        assert f.gaps == ()
+        _agree(f, reference_perceive(scan, params))
+    # with a shallower depth the same walls do make a gap (the far wall runs away from it)
+    assert len(perceive(cast(walls), P).gaps) == 1
 
 
 def test_closed_room_has_four_concave_corners_and_no_gap() -> None:
@@ -190,7 +244,9 @@ def test_component_caches_trig_without_changing_results() -> None:
     _same(comp(scan), perceive(scan, P))
 
 
-HAND_BUILT = [
+Wall = tuple[tuple[float, float], tuple[float, float]]
+
+HAND_BUILT: list[list[Wall]] = [
     room(),
     room_with_exit(),
     room_with_exit(0.6, 1.2),
@@ -204,18 +260,18 @@ HAND_BUILT = [
 
 @pytest.mark.parametrize("walls", HAND_BUILT)
 @pytest.mark.parametrize("noise", [0.0, 0.01])
-def test_fast_matches_reference_on_hand_built_scans(walls, noise) -> None:  # type: ignore[no-untyped-def]
+def test_fast_matches_reference_on_hand_built_scans(walls: list[Wall], noise: float) -> None:
     scan = cast(walls, noise=noise, seed=3)
-    _same(perceive(scan, P), reference_perceive(scan, P))
+    _agree(perceive(scan, P), reference_perceive(scan, P))
 
 
 def _random_scan(rng: np.random.Generator) -> LaserScan:
     """Random polygon-ish walls plus noise, no-returns, NaNs and far beams."""
-    walls = []
+    walls: list[Wall] = []
     for _ in range(int(rng.integers(1, 7))):
         a = rng.uniform(-4, 4, 2)
         b = a + rng.uniform(-3, 3, 2)
-        walls.append((tuple(a), tuple(b)))
+        walls.append(((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
     scan = cast(walls, noise=0.01, seed=int(rng.integers(1 << 30)))
     r = scan.ranges.copy()
     k = rng.integers(0, N_BEAMS, 20)
@@ -225,7 +281,8 @@ def _random_scan(rng: np.random.Generator) -> LaserScan:
     return _scan(r)
 
 
-@pytest.mark.parametrize("seed", range(40))
+# 461 and 470: openings that reach out of the field of view (see the test above)
+@pytest.mark.parametrize("seed", [*range(40), 461, 470])
 def test_fast_matches_reference_on_random_scans(seed: int) -> None:
     rng = np.random.default_rng(seed)
     scan = _random_scan(rng)
@@ -237,11 +294,11 @@ def test_fast_matches_reference_on_random_scans(seed: int) -> None:
         min_gap_depth=float(rng.uniform(0.0, 2.0)),
     )
     fast = perceive(scan, params)
-    _same(fast, reference_perceive(scan, params))
+    _agree(fast, reference_perceive(scan, params))
     assert fast.points is not None
     ref_pts = reference_points(scan, params)
     assert fast.points == ScanPoints(
-        np.array([p[0] for p in ref_pts], dtype=np.intp),
-        np.array([p[1] for p in ref_pts]),
-        np.array([p[2] for p in ref_pts]),
+        np.array([p.beam for p in ref_pts], dtype=np.intp),
+        np.array([p.x for p in ref_pts]),
+        np.array([p.y for p in ref_pts]),
     )
