@@ -2,16 +2,19 @@
 
 Builds a synthetic baseline and a candidate that drifts in pose, breaks a link earlier, re-plans
 and changes state, then times :func:`pico_replay.diff.diff_runs` (best of three) and the JSON
-report. Target: the diff takes at most 2 s. ``--json`` prints one JSON object and nothing else.
+report. Target: the diff takes at most 2 s. ``--json`` prints one JSON object and nothing else;
+``--check`` exits 1 when the diff takes longer.
+
+    python bench/diff.py [--json] [--check]
 """
 
 from __future__ import annotations
 
-import argparse
-import json
+import sys
 import time
 
 import numpy as np
+from _common import Target, finish, parser
 
 from pico_replay.diff import diff_runs
 from pico_replay.report.json_report import dumps
@@ -55,10 +58,8 @@ def synthetic_run(candidate: bool, seed: int = 6) -> list[TickRecord]:
     return records
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    args = parser.parse_args()
+def main() -> int:
+    args = parser(__doc__).parse_args()
     baseline = synthetic_run(candidate=False)
     candidate = synthetic_run(candidate=True)
 
@@ -80,12 +81,14 @@ def main() -> None:
         "edges": EDGES,
         "verdict": result.verdict.value,
     }
-    if args.json:
-        print(json.dumps(figures))
-    else:
+
+    def human() -> None:
         for key, value in figures.items():
             print(f"{key:>22}: {value}")
 
+    targets = [Target("diff_s_10min", "<=", TARGET_S)]
+    return finish(args, figures, targets, human, script=__file__)
+
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

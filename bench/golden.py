@@ -11,19 +11,21 @@ same results, and prints the speed-up. Target: at least 1.7× on two cores. The 
 runs on are shared, so each configuration is timed ``--repeat`` times (default 3), alternating,
 and the best time of each is used.
 
-    python bench/golden.py [--json] [--seconds 200] [--logs 6] [--repeat 3]
+    python bench/golden.py [--json] [--check] [--seconds 200] [--logs 6] [--repeat 3]
+
+``--check`` exits 1 when the speed-up misses its target or the two runs disagree.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from _common import Target, finish, parser
 
 from pico_replay.golden.add import add_golden
 from pico_replay.golden.runners import run_checks
@@ -42,13 +44,12 @@ def _suite(folder: Path, seconds: float, copies: int) -> list[Path]:
     return discover(folder)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--seconds", type=float, default=200.0, help="simulated seconds per log")
-    parser.add_argument("--logs", type=int, default=6, help="logs in the suite")
-    parser.add_argument("--repeat", type=int, default=3, help="timings of each configuration")
-    args = parser.parse_args()
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--seconds", type=float, default=200.0, help="simulated seconds per log")
+    cli.add_argument("--logs", type=int, default=6, help="logs in the suite")
+    cli.add_argument("--repeat", type=int, default=3, help="timings of each configuration")
+    args = cli.parse_args()
 
     with tempfile.TemporaryDirectory(prefix="pico-bench-golden-") as tmp:
         logs = _suite(Path(tmp), args.seconds, args.logs)
@@ -74,18 +75,21 @@ def main() -> None:
         "identical_results": identical,
         "verdict": serial.verdict.value,
     }
-    if args.json:
-        print(json.dumps(figures))
-    else:
+    targets = [
+        Target("speedup_2_jobs", ">=", TARGET),
+        Target("identical_results", "==", True),
+    ]
+
+    def human() -> None:
         print(
             f"golden suite of {len(logs)} logs × {figures['ticks_per_log']} ticks: "
             f"--jobs 1 {one_s:.2f} s, --jobs 2 {two_s:.2f} s, "
             f"speed-up {figures['speedup_2_jobs']}× (target ≥ {TARGET}×), "
             f"results identical: {identical}"
         )
-    if not identical:
-        sys.exit(1)
+
+    return finish(args, figures, targets, human, script=__file__)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -27,13 +27,13 @@ escape ends a run, so the runs are concatenated with their ticks renumbered). Th
 Also printed: ``writer_alone_us_per_tick``, the writer's loop without the stack (open to close,
 best of three); there the child's compression is on the critical path, as nothing else runs.
 
-    python bench/log.py [--json] [--minutes 10]
+    python bench/log.py [--json] [--check] [--minutes 10]
+
+``--check`` exits 1 when the write overhead or the reader misses its target.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import sys
 import tempfile
@@ -41,6 +41,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+from _common import Target, finish, parser
 
 from pico_replay.log.metadata import Mission, RunMetadata, Source
 from pico_replay.log.reader import LogReader
@@ -226,11 +229,10 @@ def zstd_levels(path: Path) -> dict[str, float]:
     return out
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--minutes", type=float, default=10.0, help="simulated run length")
-    args = parser.parse_args()
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--minutes", type=float, default=10.0, help="simulated run length")
+    args = cli.parse_args()
 
     _log(f"simulating {args.minutes:g} min of escape runs …")
     records, loop_s = collect_run(args.minutes)
@@ -249,7 +251,7 @@ def main() -> None:
     write_s = statistics.median(p.steady_write_s() for p in passes)
     stack_s = statistics.median(p.stack_tick_s() for p in passes)
     minutes = (records[-1].tick.t_ns - records[0].tick.t_ns) / 60e9 + 1 / (60 * 20)
-    figures = {
+    figures: dict[str, Any] = {
         "write_overhead_ratio": steady,
         "write_overhead_target": WRITE_TARGET,
         "write_overhead_ratio_whole_run": statistics.median(p.whole_run_ratio() for p in passes),
@@ -270,9 +272,15 @@ def main() -> None:
         "file_mb": size / 1e6,
         **levels,
     }
-    if args.json:
-        print(json.dumps(figures))
-        return
+    targets = [
+        Target("write_overhead_ratio", "<=", WRITE_TARGET),
+        Target("reader_vs_rosbags", ">=", READER_TARGET),
+    ]
+    return finish(args, figures, targets, lambda: _print(figures, n, minutes), script=__file__)
+
+
+def _print(figures: dict[str, Any], n: int, minutes: float) -> None:
+    pass_ratios = figures["write_overhead_ratio_passes"]
     print(f"run: {n} ticks ({minutes:.1f} min at 20 Hz), real escape stack + simulator")
     print(
         f"write: +{figures['write_us_per_tick']:.1f} µs/tick on a stack step of "
@@ -293,11 +301,11 @@ def main() -> None:
     )
     print(
         f"size: {figures['file_mb']:.1f} MB -> {figures['mb_per_minute']:.2f} MB per minute; "
-        f"chunks at zstd level 1 {levels['zstd_level1_ratio']:.3f} of their size in "
-        f"{levels['zstd_level1_us_per_chunk']:.0f} µs each, at level 3 "
-        f"{levels['zstd_level3_ratio']:.3f} in {levels['zstd_level3_us_per_chunk']:.0f} µs"
+        f"chunks at zstd level 1 {figures['zstd_level1_ratio']:.3f} of their size in "
+        f"{figures['zstd_level1_us_per_chunk']:.0f} µs each, at level 3 "
+        f"{figures['zstd_level3_ratio']:.3f} in {figures['zstd_level3_us_per_chunk']:.0f} µs"
     )
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -1,47 +1,57 @@
-"""Replay speed, diff time and the cost of wall-clock pacing, measured in one run.
+"""Replay speed and the diff of a 10-minute log against a changed version, measured in one run.
 
 A 10-minute simulated run of the escape stack (the escape_basic room with its finish line
 removed, so the stack keeps exploring) is recorded to a temporary log. Then:
 
 * ``replay_realtime_factor``: logged seconds per wall second of an open-loop replay of the whole
-  log through the same stack (target >= 100);
-* ``diff_s_10min``: seconds to diff the replay against the recording (target <= 2);
-* ``paced_ratio``: how much longer a replay paced by the log's own clock (as ``ros2 bag play``
-  does) takes than ours; the paced replay is measured on the first ``--paced-seconds`` of the
-  log and scaled to the whole log, since by construction it lasts as long as what it replays.
+  log through the log's own stack (target >= 100);
+* ``replay_vs_record``: how many times faster that replay is than the recording of the same
+  run was (simulator, stack and log writer, timed in this run): what replaying a log saves
+  over re-running the scenario (no target);
+* ``diff_s_10min``: seconds to diff the recording against a replay with a changed parameter,
+  ``--set perception.min_line_length=50`` by default (the 2020 threshold), so that the diff has
+  real divergences to find and report (target <= 2). ``diff_found_divergence`` must be true:
+  a diff that finds nothing between two different versions is not measured.
 
-``--json`` prints exactly one JSON object with these figures and their targets.
+    python bench/replay.py [--json] [--check] [--minutes 10] [--set KEY=VALUE]
+
+``--check`` exits 1 when a figure misses its target.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
+import sys
 import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from pico_replay.run.records import TickRecord
+from _common import Target, finish, note, parser
 
 ROOT = Path(__file__).resolve().parents[1]
+REPLAY_TARGET = 100.0
+DIFF_TARGET_S = 2.0
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--minutes", type=float, default=10.0, help="length of the run")
-    parser.add_argument("--paced-seconds", type=float, default=3.0)
-    args = parser.parse_args()
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--minutes", type=float, default=10.0, help="length of the run")
+    cli.add_argument(
+        "--set",
+        dest="change",
+        default="perception.min_line_length=50",
+        metavar="KEY=VALUE",
+        help="the parameter change of the version diffed against the recording",
+    )
+    args = cli.parse_args()
+    key, sep, value = args.change.partition("=")
+    if not sep or not key:
+        cli.error(f"--set {args.change!r}: expected KEY=VALUE")
 
     from pico_replay.diff import diff_runs
     from pico_replay.record import record
-    from pico_replay.replay import Side, recorded_side, replay_ticks, run_side
+    from pico_replay.replay import Side, recorded_side, run_side
     from pico_stack.maps import MissionKind, read_scenario
-    from pico_stack.stacks import StackSpec, build_stack
 
     scenario = read_scenario(ROOT / "maps" / "escape_basic.scenario.json")
     scenario = dataclasses.replace(
@@ -52,6 +62,7 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "ten_minutes.mcap"
+        note(f"recording {args.minutes:g} min …")
         started = time.perf_counter()
         recorded_run = record(scenario, log, duration_s=args.minutes * 60.0)
         record_s = time.perf_counter() - started
@@ -59,65 +70,60 @@ def main() -> None:
         baseline = recorded_side(log)
         duration_s = (baseline.records[-1].tick.t_ns - baseline.records[0].tick.t_ns) / 1e9
 
+        note("replaying through the recorded stack …")
         started = time.perf_counter()
-        candidate = run_side(log, Side())
+        run_side(log, Side())
         replay_s = time.perf_counter() - started
 
+        note(f"replaying with --set {key}={value} and diffing …")
+        changed = run_side(log, Side(params=((key, value),)))
         started = time.perf_counter()
-        verdict = diff_runs(baseline.records, candidate.records)
+        result = diff_runs(baseline.records, changed.records)
         diff_s = time.perf_counter() - started
 
-        # Wall-clock pacing: each tick waits until its logged time has passed.
-        stack = build_stack(StackSpec.from_dict(baseline.spec))
-        paced_records = [
-            r
-            for r in baseline.records
-            if r.tick.t_ns - baseline.records[0].tick.t_ns <= args.paced_seconds * 1e9
-        ]
-        origin_ns = paced_records[0].tick.t_ns
-        started = time.perf_counter()
-        for _ in replay_ticks(_paced(paced_records, origin_ns, started), stack):
-            pass
-        paced_s = time.perf_counter() - started
-        paced_span_s = (paced_records[-1].tick.t_ns - origin_ns) / 1e9
-
     factor = duration_s / replay_s
-    paced_full_s = paced_s / max(paced_span_s, 1e-9) * duration_s
-    figures = {
+    first = result.first_divergence
+    figures: dict[str, object] = {
         "replay_realtime_factor": round(factor, 1),
-        "replay_realtime_factor_target": 100.0,
+        "replay_realtime_factor_target": REPLAY_TARGET,
+        "replay_vs_record": round(record_s / replay_s, 2),
         "diff_s_10min": round(diff_s, 3),
-        "diff_s_10min_target": 2.0,
-        "paced_ratio": round(paced_full_s / replay_s, 1),
+        "diff_s_10min_target": DIFF_TARGET_S,
+        "diff_against": f"{key}={value}",
+        "diff_verdict": result.verdict.value,
+        "diff_found_divergence": first is not None,
+        "diff_first_divergence_tick": first.tick if first is not None else None,
+        "diff_divergence_horizon_tick": result.divergence_horizon_tick,
+        "diff_regressions": list(result.regressions),
         "log_duration_s": round(duration_s, 2),
         "ticks": len(baseline.records),
         "replay_s": round(replay_s, 3),
-        "paced_s_measured": round(paced_s, 3),
-        "paced_span_s": round(paced_span_s, 3),
         "record_s": round(record_s, 2),
-        "self_diff_verdict": verdict.verdict.value,
         "recorded_ticks": recorded_run.ticks,
     }
-    if args.json:
-        print(json.dumps(figures))
-        return
-    print(f"log: {duration_s:.1f} s, {len(baseline.records)} ticks (recorded in {record_s:.1f} s)")
-    print(f"replay: {replay_s:.2f} s = {factor:.0f}x real time (target >= 100x)")
-    print(f"diff: {diff_s:.3f} s for the whole log (target <= 2 s); verdict {verdict.verdict}")
-    print(
-        f"wall-clock pacing: {paced_s:.2f} s for {paced_span_s:.2f} s of log, i.e. "
-        f"{paced_full_s:.0f} s for the whole log, {paced_full_s / replay_s:.0f}x longer than ours"
-    )
+    targets = [
+        Target("replay_realtime_factor", ">=", REPLAY_TARGET),
+        Target("diff_s_10min", "<=", DIFF_TARGET_S),
+        Target("diff_found_divergence", "==", True),
+    ]
 
+    def human() -> None:
+        print(
+            f"log: {duration_s:.1f} s, {len(baseline.records)} ticks (recorded in {record_s:.1f} s)"
+        )
+        print(
+            f"replay: {replay_s:.2f} s = {factor:.0f}x real time (target >= {REPLAY_TARGET:g}x), "
+            f"{record_s / replay_s:.1f}x faster than recording the run"
+        )
+        where = f"first divergence at tick {first.tick} ({first.channel})" if first else "none"
+        print(
+            f"diff against --set {key}={value}: {diff_s:.3f} s for the whole log "
+            f"(target <= {DIFF_TARGET_S:g} s); verdict {result.verdict.value}, {where}; "
+            f"regressed: {', '.join(result.regressions) or 'nothing'}"
+        )
 
-def _paced(records: list[TickRecord], origin_ns: int, started: float) -> Iterator[TickRecord]:
-    for record in records:
-        due = started + (record.tick.t_ns - origin_ns) / 1e9
-        delay = due - time.perf_counter()
-        if delay > 0:
-            time.sleep(delay)
-        yield record
+    return finish(args, figures, targets, human, script=__file__)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

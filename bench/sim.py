@@ -6,19 +6,20 @@ stderr. Two moving objects are shaped as in the 2021 hospital config
 (tue-robotics/emc_simulator@e79f59a ``hospitalconfig.json``) and placed near the
 start. The robot drives a slow circle near the start.
 
-    python bench/sim.py [--json] [--seconds 120]
+    python bench/sim.py [--json] [--check] [--seconds 120]
+
+``--check`` exits 1 when the real-time factor misses its target.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from _common import Target, finish, note, parser
 
 from pico_replay.sim import SimStreams, build_world, reset, step
 from pico_stack.frames import Command
@@ -116,17 +117,13 @@ def drive(cycle: int) -> Command | None:
     return Command(0.1, 0.0, 0.4) if cycle % 30 == 0 else None
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--seconds", type=float, default=120.0, help="simulated seconds")
-    args = parser.parse_args()
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--seconds", type=float, default=120.0, help="simulated seconds")
+    args = cli.parse_args()
     vector_map = _find_map()
     if vector_map is None:
-        print(
-            "bench/sim.py: no maps/*hospital*2020*.json yet; using a generated map of similar size",
-            file=sys.stderr,
-        )
+        note("bench/sim.py: no maps/*hospital*2020*.json; using a generated map of similar size")
         vector_map = generated_hospital()
         start = Pose2(3.75, 0.8, math.pi / 2)
     else:
@@ -147,15 +144,17 @@ def main() -> None:
         "target": TARGET,
         "ms_per_cycle": round(1e3 * wall_s / cycles, 4),
     }
-    if args.json:
-        print(json.dumps(result))
-    else:
+
+    def human() -> None:
         print(f"map: {vector_map.name} ({world.static.segments.shape[0]} static segments)")
         print(
             f"{cycles} cycles in {wall_s:.2f} s: {result['ms_per_cycle']} ms per cycle, "
             f"real-time factor {factor:.0f}x (target {TARGET:.0f}x)"
         )
 
+    targets = [Target("real_time_factor", ">=", TARGET)]
+    return finish(args, result, targets, human, script=__file__)
+
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

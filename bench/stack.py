@@ -6,19 +6,20 @@ built stacks on one core and times only ``stack.step``. When the simulator or th
 available it falls back to synthetic scans of a rectangular room with an exit (said on stderr).
 Target: at least 100x real time, i.e. at most 0.5 ms per tick.
 
-    python bench/stack.py [--json] [--repeats 5]
+    python bench/stack.py [--json] [--check] [--repeats 5]
+
+``--check`` exits 1 when the cost per tick misses its target.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from _common import Target, finish, note, parser
 
 from pico_stack.frames import LaserScan, Odometry, Tick
 from pico_stack.stacks import StackSpec, build_stack
@@ -85,16 +86,15 @@ def measure(ticks: list[Tick], repeats: int) -> float:
     return best
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--repeats", type=int, default=5)
-    args = parser.parse_args()
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--repeats", type=int, default=5)
+    args = cli.parse_args()
     try:
         ticks = recorded_ticks()
         source = "simulator"
     except (ImportError, OSError) as err:
-        print(f"bench/stack.py: no simulator or maps ({err}); synthetic scans", file=sys.stderr)
+        note(f"bench/stack.py: no simulator or maps ({err}); synthetic scans")
         ticks = synthetic_ticks()
         source = "synthetic"
     ms = measure(ticks, args.repeats)
@@ -107,15 +107,17 @@ def main() -> None:
         "ticks": len(ticks),
         "scans": source,
     }
-    if args.json:
-        print(json.dumps(result))
-    else:
+
+    def human() -> None:
         print(f"escape stack: {ms:.3f} ms/tick over {len(ticks)} ticks ({source} scans)")
         print(
             f"real-time factor vs {LOOP_HZ:.0f} Hz: {rtf:.0f}x (target {TARGET_RTF:.0f}x, "
             f"<= {TARGET_MS} ms/tick)"
         )
 
+    targets = [Target("escape_realtime_factor", ">=", TARGET_RTF)]
+    return finish(args, result, targets, human, script=__file__)
+
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
