@@ -8,11 +8,18 @@ missing provenance) with the reason. Items are named ``golden::<log name>`` and 
 
 Nothing heavy is imported until a golden item runs, so the plugin costs nothing to a test run
 that does not use it.
+
+The golden items join a run only when their folder is part of what the run selects: always for
+a ``--pico-golden DIR`` typed on the command line; for one that comes from the configuration
+(``addopts``) when no test paths are named (``python -m pytest``), and otherwise only as far as
+the named paths reach: the folder, a folder above it or one of its logs (``pytest
+fixtures/escape_basic.mcap`` runs that log). So ``pytest tests/x.py::test_y`` runs that one test
+and no golden log.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -21,7 +28,7 @@ import pytest
 if TYPE_CHECKING:
     from _pytest._code.code import ExceptionInfo, TerminalRepr
 
-__all__ = ["GoldenItem", "GoldenLogError", "GoldenSuite"]
+__all__ = ["GoldenItem", "GoldenLogError", "GoldenLogFile", "GoldenSuite"]
 
 
 class GoldenLogError(Exception):
@@ -42,9 +49,12 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 class GoldenSuite(pytest.Collector):
     """The golden logs of one folder."""
 
-    def __init__(self, *, folder: Path, **kwargs: object) -> None:
+    def __init__(
+        self, *, folder: Path, collected: frozenset[Path] = frozenset(), **kwargs: object
+    ) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.folder = folder
+        self.collected = collected  # resolved logs that the run already holds as items
 
     def collect(self) -> Iterator[pytest.Item]:
         from pico_replay.golden.suite import discover
@@ -54,7 +64,25 @@ class GoldenSuite(pytest.Collector):
         except Exception as err:
             raise self.CollectError(f"--pico-golden {self.folder}: {err}") from err
         for log in logs:
-            yield GoldenItem.from_parent(self, name=log.name, log=log)
+            if log.resolve() not in self.collected:
+                yield GoldenItem.from_parent(self, name=log.name, log=log)
+
+
+class GoldenLogFile(pytest.File):
+    """A golden log reached by the paths the run names (``pytest fixtures/x.mcap``)."""
+
+    def collect(self) -> Iterator[pytest.Item]:
+        yield GoldenItem.from_parent(self, name=self.path.name, log=self.path)
+
+
+def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> GoldenLogFile | None:
+    """A log directly inside a ``--pico-golden`` folder is a test file of one golden item."""
+    if file_path.suffix != ".mcap" or file_path.name.startswith("."):
+        return None
+    folders = {Path(text).resolve() for text in parent.config.getoption("--pico-golden")}
+    if file_path.resolve().parent not in folders:
+        return None
+    return GoldenLogFile.from_parent(parent, path=file_path)
 
 
 class GoldenItem(pytest.Item):
@@ -87,12 +115,36 @@ class GoldenItem(pytest.Item):
 def pytest_collection_modifyitems(
     session: pytest.Session, config: pytest.Config, items: list[pytest.Item]
 ) -> None:
-    """Append the golden items before other plugins filter (``-k``, ``-m``) the collection."""
+    """Append the golden items of the selected folders, except the logs the named paths already
+    reached, before other plugins filter (``-k``, ``-m``) the collection."""
     folders: list[str] = config.getoption("--pico-golden")
+    typed = {Path(text).resolve() for text in _typed_folders(config.invocation_params.args)}
+    paths_named = config.args_source is pytest.Config.ArgsSource.ARGS
+    held = {i.log.resolve() for i in items if isinstance(i, GoldenItem)}
+    done: set[Path] = set()
     for text in folders:
         folder = Path(text)
+        resolved = folder.resolve()
+        if resolved in done or (paths_named and resolved not in typed):
+            continue  # given twice, or from addopts with paths named (pytest_collect_file)
+        done.add(resolved)
         name = f"golden[{text}]"
-        suite = GoldenSuite.from_parent(session, name=name, nodeid=name, folder=folder)
+        suite = GoldenSuite.from_parent(
+            session, name=name, nodeid=name, folder=folder, collected=frozenset(held)
+        )
         report = config.hook.pytest_make_collect_report(collector=suite)
         config.hook.pytest_collectreport(report=report)  # a failed report counts as an error
-        items.extend(i for i in report.result if isinstance(i, pytest.Item))
+        added = [i for i in report.result if isinstance(i, GoldenItem)]
+        held.update(i.log.resolve() for i in added)
+        items.extend(added)
+
+
+def _typed_folders(argv: Sequence[str]) -> set[str]:
+    """The ``--pico-golden`` values typed on the command line (not those of ``addopts``)."""
+    out: set[str] = set()
+    for k, arg in enumerate(argv):
+        if arg == "--pico-golden" and k + 1 < len(argv):
+            out.add(argv[k + 1])
+        elif arg.startswith("--pico-golden="):
+            out.add(arg.partition("=")[2])
+    return out
