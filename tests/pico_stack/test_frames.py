@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -11,11 +13,14 @@ from pico_stack.frames import DEBUG_SHAPES, DebugGeometry, LaserScan
 @pytest.mark.parametrize("name", list(DEBUG_SHAPES))
 def test_debug_arrays_of_the_wrong_shape_are_refused_naming_the_field(name: str) -> None:
     trailing = DEBUG_SHAPES[name]
-    DebugGeometry(**{name: np.zeros((3, *trailing))})  # the documented shape
+    good: dict[str, Any] = {name: np.zeros((3, *trailing))}
+    DebugGeometry(**good)  # the documented shape
+    wrong: dict[str, Any] = {name: np.zeros((3, 5))}
     with pytest.raises(ValueError, match=rf"DebugGeometry\.{name} has shape \(3, 5\)"):
-        DebugGeometry(**{name: np.zeros((3, 5))})
+        DebugGeometry(**wrong)
+    scalar: dict[str, Any] = {name: np.float64(1.0)}
     with pytest.raises(ValueError, match=rf"DebugGeometry\.{name} has shape \(\)"):
-        DebugGeometry(**{name: np.float64(1.0)})
+        DebugGeometry(**scalar)
 
 
 def test_debug_arrays_become_read_only_float64_and_contiguous() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import pytest
 
@@ -14,7 +15,7 @@ from pico_stack.frames import Command
 MakeRun = Callable[..., list[TickRecord]]
 
 
-def _diff(base: list[Command], cand: list[Command], run: MakeRun, **tol: float) -> CommandDiff:
+def _diff(base: list[Command], cand: list[Command], run: MakeRun, **tol: Any) -> CommandDiff:
     b = run(len(base), commands=base)
     c = run(len(cand), commands=cand)
     return diff_commands(align(b, c), Tolerances(**tol))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ MakeRun = Callable[..., list[TickRecord]]
 BASE = (1.0, 2.0, 3.0)
 
 
-def _diff(base: list[TickRecord], cand: list[TickRecord], **tol: float) -> LinkDiff:
+def _diff(base: list[TickRecord], cand: list[TickRecord], **tol: Any) -> LinkDiff:
     return diff_links(align(base, cand), Tolerances(**tol))
 
 

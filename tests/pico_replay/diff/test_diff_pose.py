@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from pico_replay.run.records import TickRecord
 MakeRun = Callable[..., list[TickRecord]]
 
 
-def _diff(base: list[TickRecord], cand: list[TickRecord], **tol: float) -> PoseDiff:
+def _diff(base: list[TickRecord], cand: list[TickRecord], **tol: Any) -> PoseDiff:
     return diff_poses(align(base, cand), Tolerances(**tol))
 
 
@@ -81,7 +82,7 @@ def test_non_finite_pose_is_a_failure_never_skipped(run: MakeRun, bad: float, si
 
 def test_pose_on_one_side_only_is_a_divergence(run: MakeRun) -> None:
     poses = [(0.1 * k, 0.0, 0.0) for k in range(5)]
-    with_gap = list(poses)
+    with_gap: list[tuple[float, float, float] | None] = list(poses)
     with_gap[2] = None
     d = _diff(run(5, poses=poses), run(5, poses=with_gap))
     assert d.one_sided_count == 1
@@ -104,6 +105,8 @@ def _reference(base: list[TickRecord], cand: list[TickRecord]) -> tuple[float, f
     max_m = max_h = 0.0
     for b, c in zip(base, cand, strict=True):
         pb, pc = b.trace.pose, c.trace.pose
+        assert pb is not None
+        assert pc is not None
         max_m = max(max_m, math.hypot(pc.x - pb.x, pc.y - pb.y))
         dh = (pc.a - pb.a) % (2 * math.pi)
         max_h = max(max_h, min(dh, 2 * math.pi - dh))

@@ -104,9 +104,7 @@ finite = st.floats(allow_nan=False, allow_infinity=False, width=64, min_value=-1
 any_float = st.floats(width=64)
 # sigma**2 must neither underflow nor overflow for sqrt(sigma**2) == sigma.
 sigmas = st.just(0.0) | st.floats(min_value=1e-100, max_value=1e100)
-text = st.text(
-    st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=12
-)
+text = st.text(st.characters(exclude_categories=["Cs"], exclude_characters="\x00"), max_size=12)
 time_ns = st.integers(min_value=-(2**60), max_value=2**60)  # int32 seconds
 
 
@@ -121,7 +119,7 @@ def lasers(draw: st.DrawFn) -> LaserScan:
     return LaserScan(draw(time_ns), draw(finite), draw(finite), draw(finite), draw(finite), ranges)
 
 
-def arrays(shape_tail: tuple[int, ...]) -> st.SearchStrategy[np.ndarray]:  # type: ignore[type-arg]
+def arrays(shape_tail: tuple[int, ...]) -> st.SearchStrategy[np.ndarray]:
     size = int(np.prod(shape_tail)) if shape_tail else 1
     return st.integers(0, 5).flatmap(
         lambda n: st.lists(any_float, min_size=n * size, max_size=n * size).map(

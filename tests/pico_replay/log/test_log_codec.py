@@ -71,7 +71,7 @@ def test_every_topic_is_decodable_by_rosbags_as_its_declared_type() -> None:
     assert seen == set(schema.TOPIC_TYPES)
 
 
-def _strided(array: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+def _strided(array: np.ndarray) -> np.ndarray:
     """A read-only view of ``array``'s values that is not C-contiguous (frames keeps those)."""
     view = np.repeat(array, 2, axis=0)[::2]
     view.flags.writeable = False

@@ -15,6 +15,7 @@ import pytest
 from pico_replay.errors import LogError
 from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import part_path
+from pico_replay.run.records import TickRecord
 from tests.pico_replay.log.log_support import synthetic_records, write_log
 
 
@@ -57,8 +58,8 @@ def test_missing_file_and_directory(tmp_path: Path) -> None:
 @pytest.mark.parametrize("fraction", [0.02, 0.1, 0.33, 0.5, 0.77, 0.9, 0.999])
 def test_truncated_logs_recover_every_complete_chunk(
     tmp_path: Path,
-    good_log: tuple[Path, list],
-    fraction: float,  # type: ignore[type-arg]
+    good_log: tuple[Path, list[TickRecord]],
+    fraction: float,
 ) -> None:
     source, records = good_log
     data = source.read_bytes()

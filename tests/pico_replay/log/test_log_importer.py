@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,8 +20,8 @@ from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import part_path
 
 LOGS = Path(__file__).parents[2] / "data" / "logs"
-NEATO = {"laser_topic": "/scan", "odom_topic": "/odom", "cmd_topic": "/cmd_vel"}
-OURS = {"laser_topic": "/scan", "odom_topic": "/odom", "cmd_topic": "/cmd"}
+NEATO: dict[str, Any] = {"laser_topic": "/scan", "odom_topic": "/odom", "cmd_topic": "/cmd_vel"}
+OURS: dict[str, Any] = {"laser_topic": "/scan", "odom_topic": "/odom", "cmd_topic": "/cmd"}
 
 
 @pytest.mark.parametrize(
@@ -56,7 +57,9 @@ def test_real_scans_and_odometry_are_kept_as_recorded(tmp_path: Path) -> None:
     result = import_bag(bag, tmp_path / "out.mcap", **NEATO)
     with AnyReader([bag]) as ar:
         conns = [c for c in ar.connections if c.topic == "/scan"]
-        first = next(ar.deserialize(raw, c.msgtype) for c, _, raw in ar.messages(connections=conns))
+        first: Any = next(
+            ar.deserialize(raw, c.msgtype) for c, _, raw in ar.messages(connections=conns)
+        )
     with LogReader(result.path) as reader:
         record = next(reader.ticks())
     laser = record.tick.laser

@@ -6,6 +6,7 @@ import dataclasses
 import itertools
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -218,7 +219,7 @@ def test_rosbags_anyreader_reads_our_log_including_our_types(tmp_path: Path) -> 
     with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
         got = set()
         for connection, _, raw in reader.messages():
-            msg = reader.deserialize(raw, connection.msgtype)
+            msg: Any = reader.deserialize(raw, connection.msgtype)
             got.add((connection.topic, bytes(raw)))
             if connection.topic == schema.TICK:
                 assert msg.index == records[msg.index].tick.index

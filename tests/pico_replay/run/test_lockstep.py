@@ -66,8 +66,11 @@ def test_the_command_of_a_tick_is_applied_from_the_next_cycle() -> None:
     script = CommandScript([Command(vx=0.3)] + [Command(vx=0.3)] * 10)
     records = list(simulate(scenario(loop_hz=30.0), script, duration_s=0.2))
     assert records[0].ground_truth == Pose2()
-    assert records[1].ground_truth.x == pytest.approx(0.3 / 30)  # cycle 1 used tick 0's command
-    assert records[2].ground_truth.x == pytest.approx(0.6 / 30)
+    first, second = records[1].ground_truth, records[2].ground_truth
+    assert first is not None
+    assert second is not None
+    assert first.x == pytest.approx(0.3 / 30)  # cycle 1 used tick 0's command
+    assert second.x == pytest.approx(0.6 / 30)
 
 
 def test_the_run_never_reads_the_wall_clock(monkeypatch: pytest.MonkeyPatch) -> None:

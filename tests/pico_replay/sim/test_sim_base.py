@@ -7,6 +7,8 @@ import pytest
 
 from pico_replay.sim import SimConfig, SimStreams, build_world, reset, step
 from pico_replay.sim.base import cap_twist, draw_wheel_factors, integrate, mismatch_twist
+from pico_replay.sim.simulator import SimOutput
+from pico_replay.sim.world import World
 from pico_stack.frames import Command
 from pico_stack.geometry import Pose2
 from pico_stack.maps.model import OdometryMode
@@ -45,7 +47,9 @@ def test_the_last_command_is_held_for_ever_and_applied_at_once() -> None:
     assert out.pose.y == 0.0
 
 
-def drive(mode: OdometryMode, start: Pose2, seed: int = 1, cycles: int = 600):
+def drive(
+    mode: OdometryMode, start: Pose2, seed: int = 1, cycles: int = 600
+) -> tuple[World, list[SimOutput]]:
     world = build_world(scenario_of(ROOM, start, odometry=mode))
     streams = SimStreams.from_seed(seed)
     state, out = reset(world, streams)
@@ -54,7 +58,8 @@ def drive(mode: OdometryMode, start: Pose2, seed: int = 1, cycles: int = 600):
     for k in range(cycles):
         cmd = None
         if k % 45 == 0:
-            cmd = Command(*rng.uniform(-0.6, 0.6, size=2), rng.uniform(-1.5, 1.5))
+            vx, vy = rng.uniform(-0.6, 0.6, size=2)
+            cmd = Command(float(vx), float(vy), float(rng.uniform(-1.5, 1.5)))
         state, out = step(world, state, cmd, streams)
         outs.append(out)
     return world, outs

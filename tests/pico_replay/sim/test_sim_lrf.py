@@ -85,7 +85,8 @@ def test_agrees_with_the_reference_on_a_seeded_batch_of_maps() -> None:
     rng = np.random.default_rng(7)
     for _ in range(8):
         walls = rng.uniform(-9, 9, size=(int(rng.integers(5, 60)), 2, 2))
-        pose = Pose2(*rng.uniform(-4, 4, size=2), rng.uniform(-math.pi, math.pi))
+        x, y = rng.uniform(-4, 4, size=2)
+        pose = Pose2(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
         world, state = world_at(walls, pose)
         got = exact_ranges(world, state)
         ref = np.array(reference_ranges(pose, walls))

@@ -10,7 +10,8 @@ import pytest
 from pico_replay.errors import SimError
 from pico_replay.run.records import EventKind
 from pico_replay.sim import SimStreams, build_world, reset, step
-from pico_replay.sim.simulator import exact_ranges
+from pico_replay.sim.simulator import SimOutput, SimState, exact_ranges
+from pico_replay.sim.world import World
 from pico_stack.frames import Command
 from pico_stack.geometry import Pose2
 from pico_stack.maps.model import Door, MovingObject, Scenario, StaticObject
@@ -19,7 +20,9 @@ from tests.pico_replay.sim.sim_support import map_of_segments, scenario_of, squa
 BIG = square_room(20.0)
 
 
-def run(scenario: Scenario, commands: dict[int, Command], cycles: int):
+def run(
+    scenario: Scenario, commands: dict[int, Command], cycles: int
+) -> tuple[World, list[SimState], list[SimOutput]]:
     world = build_world(scenario)
     streams = SimStreams.from_seed(0)
     state, out = reset(world, streams)
@@ -31,7 +34,7 @@ def run(scenario: Scenario, commands: dict[int, Command], cycles: int):
     return world, states, outs
 
 
-def kinds(outs, kind: EventKind) -> list[int]:
+def kinds(outs: list[SimOutput], kind: EventKind) -> list[int]:
     return [i for i, o in enumerate(outs) for e in o.events if e.kind is kind]
 
 

@@ -164,7 +164,7 @@ def test_every_option_round_trips(
 
 def test_numeric_params_become_strings() -> None:
     vector_map = read_map(MAPS / "hospital2019.json")
-    d = {
+    d: dict[str, object] = {
         "map": "m.json",
         "mission": "drive",
         "start": [3.5, 1.0, 0.0],

@@ -7,6 +7,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +51,7 @@ def run_escape(
     time_limit_s: float | None = None,
 ) -> RunResult:
     """One closed-loop run of the escape stack (default components) on ``scenario``."""
-    changes: dict[str, object] = {}
+    changes: dict[str, Any] = {}
     if start is not None:
         changes["start"] = start
     if odometry is not None:

@@ -127,6 +127,7 @@ def test_strategy_goes_to_the_gap_and_tracks_it() -> None:
     assert mem.state is S.GoToGap
     assert mem.event is E.gap_found
     assert obj.kind == "point"
+    assert g.gap is not None
     assert obj.point == g.gap.setpoint
     assert mem.last_setpoint == obj.point
     # a tick later without a scan the tracked gap is still there

@@ -46,6 +46,7 @@ def test_png_bytes_round_trip() -> None:
     assert isinstance(data, bytes)
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+    assert decoded is not None
     assert decoded.shape == (500, 500, 3)
 
 
