@@ -16,9 +16,10 @@ The source is the group 6 wiki (Mobile Robot Control 2020, "Escape Room Challeng
 
 Two documented additions of this project to ``gapDetect`` (``pico_stack.perception``'s module
 docstring and :class:`~pico_stack.perception.Gap`) are reproduced from their description, not
-from their code: the width is measured from the nearer line end straight across to the other
-wall (whose hidden continuation counts), and the opening must look out (nothing in front of it,
-and some beam through it far beyond it or returning nothing).
+from their code (one documented tolerance excepted, see :func:`point_across`): the width is
+measured from the nearer line end straight across to the other wall (whose hidden continuation
+counts), and the opening must look out (nothing in front of it, and some beam of the scan
+through it far beyond it or returning nothing).
 
 Everything here is one Python loop per point, per beam or per line, with distances computed the
 textbook way (point-to-line distance as ``|cross| / length``); the thresholds are the
@@ -168,8 +169,15 @@ def point_across(wall: Line, p: Vec2, view: tuple[float, float]) -> Vec2:
     """The point of ``wall`` straight across from ``p``: the foot of the perpendicular from
     ``p`` on the wall's line. When the foot lies beyond the part of the wall in view, the wall
     may go on hidden there, unless the foot is where we look through the opening (its bearing
-    within ``view``, the bearings of the two line ends facing each other): then the wall would
-    have been seen there, so it ends at its visible end nearest the foot."""
+    within ``view``, the bearings of the two line ends facing each other, give or take the
+    documented tolerance ``GAP_BEARING_MARGIN``): then the wall would have been seen there, so
+    it ends at its visible end nearest the foot, as the wiki's own gap measure has it.
+
+    The tolerance is the one constant taken from the code under test: without it the reference
+    and the code disagree on about one random scan in forty, always where the foot lies a few
+    beams behind the nearer end, and in every such case found the code's answer was the wiki's
+    measure (the distance between the facing ends), so the code is kept and the tolerance
+    documented (DESIGN.md, "Decisions beyond the contracts")."""
     a, b = wall.begin, wall.end
     length = math.dist(a, b)
     if length == 0.0:
