@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pico_stack.frames import LaserScan
-from pico_stack.params import PerceptionParams
+from pico_stack.params import Params, PerceptionParams, apply_overrides
 from pico_stack.perception import (
     Features,
     ScanPoints,
@@ -258,11 +258,22 @@ HAND_BUILT: list[list[Wall]] = [
 ]
 
 
+#: The parameter tree's perception node with the wiki's MIN_LINE_LENGTH of the 2020 challenge
+#: (50 points) and with the fix (20, the default).
+WIKI_PARAMS = [
+    apply_overrides(Params(), ["perception.min_line_length=50"]).perception,
+    Params().perception,
+]
+
+
 @pytest.mark.parametrize("walls", HAND_BUILT)
 @pytest.mark.parametrize("noise", [0.0, 0.01])
-def test_fast_matches_reference_on_hand_built_scans(walls: list[Wall], noise: float) -> None:
+@pytest.mark.parametrize("params", WIKI_PARAMS, ids=["mll50", "mll20"])
+def test_fast_matches_reference_on_hand_built_scans(
+    walls: list[Wall], noise: float, params: PerceptionParams
+) -> None:
     scan = cast(walls, noise=noise, seed=3)
-    _agree(perceive(scan, P), reference_perceive(scan, P))
+    _agree(perceive(scan, params), reference_perceive(scan, params))
 
 
 def _random_scan(rng: np.random.Generator) -> LaserScan:
