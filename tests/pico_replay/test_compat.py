@@ -58,7 +58,7 @@ def _fake_rerun(monkeypatch: pytest.MonkeyPatch, version: str) -> None:
     def version_of(name: str) -> str:
         return version if name == "rerun-sdk" else real(name)
 
-    monkeypatch.setattr(compat.metadata, "version", version_of)
+    monkeypatch.setattr(metadata, "version", version_of)
 
 
 def test_an_untested_release_is_one_line_and_exit_2(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -242,7 +242,7 @@ def _write_mcap(path: Path, m: Messages, plan: Sequence[Msg], topics: dict[str, 
                 sequence=seq,
                 data=m.serialize(x.msgtype, x.msg),
             )
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's writer is untyped
 
 
 # -- damage ------------------------------------------------------------------------------------

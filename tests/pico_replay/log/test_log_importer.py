@@ -260,7 +260,8 @@ def test_without_odometry_the_odom_to_base_transform_on_tf_is_used(
     assert (odoms[0].t_ns, odoms[0].x, odoms[0].y) == (50 * MS, 1.0, 2.0)
     assert odoms[0].a == pytest.approx(0.5)
     assert odoms[1] is not None
-    assert (odoms[1].x, odoms[1].a) == (1.5, pytest.approx(-0.5))
+    assert odoms[1].x == 1.5
+    assert odoms[1].a == pytest.approx(-0.5)
     assert odoms[2] is None
     assert result.odometry == 2
 
