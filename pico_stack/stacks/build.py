@@ -5,18 +5,25 @@ a :class:`BuildContext`, through which the stack asks for each of its components
 default name). Each component gets its own random stream, ``SeedSequence(seed, spawn_key=(k,))``
 with ``k`` a stable number derived from the kind, so the numbers one component draws never depend
 on another component or on the order in which they are built.
+
+Crashes. A factory that cannot be called as one (``--stack os:getcwd``) is a
+:class:`~pico_stack.errors.RegistryError` saying what a factory must be; a factory that raises
+while building is a :class:`~pico_stack.errors.ComponentError` naming it. With ``guard=True``
+every component is wrapped so that what it raises while the stack steps becomes a
+``ComponentError`` naming its kind (the driver adds the tick, which a component does not know).
 """
 
 from __future__ import annotations
 
+import inspect
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
 
-from pico_stack.errors import RegistryError
+from pico_stack.errors import ComponentError, PicoError, RegistryError
 from pico_stack.maps.model import VectorMap, WaypointGraph
 from pico_stack.params import Params
 from pico_stack.stacks.escape import (
@@ -29,7 +36,17 @@ from pico_stack.stacks.escape import (
 from pico_stack.stacks.registry import Registry, default_registry
 from pico_stack.stacks.spec import StackSpec
 
-__all__ = ["BuildContext", "build_escape_stack", "build_stack", "component_rng"]
+__all__ = [
+    "BuildContext",
+    "GuardedComponent",
+    "build_escape_stack",
+    "build_stack",
+    "component_rng",
+]
+
+#: What each kind of factory is called with, for the error that says it cannot be.
+_STACK_FACTORY = "a stack factory is a callable factory(ctx: BuildContext) returning a stack"
+_COMPONENT_FACTORY = "a component factory is a callable factory(params, rng)"
 
 
 def component_rng(seed: int, kind: str) -> np.random.Generator:
@@ -50,22 +67,69 @@ class BuildContext:
     waypoints: WaypointGraph | None = None
     mission: tuple[int, ...] = ()
     used: set[str] = field(default_factory=set)
+    guard: bool = False  # wrap each component in a GuardedComponent
 
     def component(self, kind: str, default: str) -> Any:
         """Build the component of ``kind``: the spec's choice, else ``default``."""
         self.used.add(kind)
         ref = dict(self.spec.components).get(kind, default)
         factory = self.registry.resolve(kind, ref)
-        if not callable(factory):
-            raise RegistryError(f"{kind} component {ref!r} is not callable")
+        rng = component_rng(self.spec.seed, kind)
+        what = f"{kind} component {ref!r}"
+        call = _check_factory(factory, (self.params, rng), what, _COMPONENT_FACTORY)
+        built = _call_factory(call, (self.params, rng), f"component {kind}")
+        return GuardedComponent(kind, built) if self.guard and callable(built) else built
+
+
+class GuardedComponent:
+    """A component whose exceptions become :class:`ComponentError` s naming its kind.
+
+    Calls go to ``inner``; so do attribute reads, so a stack may use a component's other
+    methods (what those raise is not wrapped)."""
+
+    __slots__ = ("inner", "kind")
+
+    def __init__(self, kind: str, inner: Callable[..., Any]) -> None:
+        self.kind = kind
+        self.inner = inner
+
+    def __call__(self, *args: Any) -> Any:
         try:
-            return factory(self.params, component_rng(self.spec.seed, kind))
-        except RegistryError:
+            return self.inner(*args)
+        except ComponentError:
             raise
-        except TypeError as err:
-            raise RegistryError(
-                f"{kind} component {ref!r} must be a factory(params, rng): {err}"
-            ) from err
+        except Exception as err:
+            raise ComponentError(f"component {self.kind}", err) from err
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+
+def _check_factory(
+    factory: object, args: tuple[object, ...], what: str, rule: str
+) -> Callable[..., Any]:
+    """``factory``; raises :class:`RegistryError` unless it can be called with ``args``."""
+    if not callable(factory):
+        raise RegistryError(f"{what} is not callable ({rule})")
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):
+        return factory  # no signature to check (some built-ins): calling it will tell
+    try:
+        signature.bind(*args)
+    except TypeError as err:
+        raise RegistryError(f"{what} is not a factory: {rule} ({err})") from None
+    return factory
+
+
+def _call_factory(factory: Callable[..., Any], args: tuple[object, ...], what: str) -> Any:
+    """``factory(*args)``, with whatever it raises (but a user error) as a ComponentError."""
+    try:
+        return factory(*args)
+    except PicoError:
+        raise
+    except Exception as err:
+        raise ComponentError(what, err, building=True) from err
 
 
 def build_stack(
@@ -75,21 +139,26 @@ def build_stack(
     waypoints: WaypointGraph | None = None,
     mission: Sequence[int] = (),
     registry: Registry | None = None,
+    guard: bool = False,
 ) -> Any:
     """The stack ``spec`` describes, ready to ``step``. Raises ``ParamError`` for a bad
-    override and ``RegistryError`` for an unknown, broken or unused component."""
+    override, ``RegistryError`` for an unknown, broken, unused or uncallable component and
+    ``ComponentError`` for a factory that raised. ``guard`` wraps each component in a
+    :class:`GuardedComponent`."""
     reg = registry if registry is not None else default_registry()
     params = spec.resolved_params()
-    ctx = BuildContext(spec, params, reg, known_map, waypoints, tuple(mission))
+    ctx = BuildContext(spec, params, reg, known_map, waypoints, tuple(mission), guard=guard)
     factory = reg.resolve("stack", spec.stack)
-    if not callable(factory):
-        raise RegistryError(f"stack {spec.stack!r} is not callable")
-    stack = factory(ctx)
+    call = _check_factory(factory, (ctx,), f"stack {spec.stack!r}", _STACK_FACTORY)
+    stack = _call_factory(call, (ctx,), f"stack {spec.stack!r}")
     unused = sorted(set(dict(spec.components)) - ctx.used)
     if unused:
         raise RegistryError(f"stack {spec.stack!r} has no component kind {unused[0]!r}")
     if not callable(getattr(stack, "step", None)):
-        raise RegistryError(f"stack {spec.stack!r} built an object without step(tick)")
+        raise RegistryError(
+            f"stack {spec.stack!r} built {type(stack).__name__!r}, an object without step(tick) "
+            f"({_STACK_FACTORY})"
+        )
     return stack
 
 
