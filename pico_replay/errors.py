@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pico_stack.errors import PicoError
 
-__all__ = ["LogError", "OutputExistsError", "PicoError", "SimError"]
+__all__ = ["CrashError", "LogError", "OutputError", "OutputExistsError", "PicoError", "SimError"]
 
 
 class SimError(PicoError):
@@ -17,5 +17,17 @@ class LogError(PicoError):
     exit_code = 3
 
 
-class OutputExistsError(PicoError):
+class OutputError(PicoError):
+    """An output cannot be written: its folder is missing or read-only, it is a folder, it is
+    also an input of the command, two outputs share it, another process is writing it, or the
+    disk is full. A usage error (exit code 2): nothing was written."""
+
+
+class OutputExistsError(OutputError):
     """An output file exists and ``--force`` was not given."""
+
+
+class CrashError(PicoError):
+    """The stack under test raised while it stepped (exit code 4, never a verdict)."""
+
+    exit_code = 4

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from pico_replay.errors import LogError
+from pico_replay.errors import CrashError, LogError, PicoError
 from pico_replay.log.reader import LogReader
 from pico_replay.replay import ReplayError, Side, resolve_spec
 from pico_replay.run.records import TickRecord
@@ -45,20 +45,36 @@ def _with_trace(scan: TickRecord, at: TickRecord) -> TickRecord:
 
 
 def local_world_png(
-    log: Path, tick: int, *, params: Sequence[tuple[str, str]] = (), size_px: int = 600
+    log: Path,
+    tick: int,
+    *,
+    params: Sequence[tuple[str, str]] = (),
+    size_px: int = 600,
+    trust_log: bool = False,
 ) -> bytes:
-    """PNG bytes of the local world at ``tick`` of ``log`` (robot frame, robot facing up)."""
+    """PNG bytes of the local world at ``tick`` of ``log`` (robot frame, robot facing up).
+
+    The log's perception is resolved as a replay resolves it: an import path only with
+    ``trust_log`` (:func:`~pico_replay.replay.resolve_spec`)."""
     from pico_stack.viz.local_world import plot_local_world
 
     with LogReader(log) as reader:
-        spec = resolve_spec(reader.metadata().stack, Side(params=tuple(params)), log)
+        side = Side(params=tuple(params), trust_log=trust_log)
+        spec = resolve_spec(reader.metadata().stack, side, log, overridable=False)
         record = _tick_with_scan(reader, tick)
     perception = default_registry().resolve(
         "perception", dict(spec.components).get("perception", "split_merge")
     )
-    perceive = perception(spec.resolved_params(), component_rng(spec.seed, "perception"))  # type: ignore[operator]
     assert record.tick.laser is not None
-    features: Features = perceive(record.tick.laser)
+    try:
+        perceive = perception(spec.resolved_params(), component_rng(spec.seed, "perception"))  # type: ignore[operator]
+        features: Features = perceive(record.tick.laser)
+    except PicoError:
+        raise
+    except Exception as err:  # the component under test is arbitrary code
+        raise CrashError(
+            f"component perception raised at tick {record.tick.index}: {type(err).__name__}: {err}"
+        ) from err
     world: WorldModel = update_world_model(WorldModel(), record.tick, features)
     debug = record.trace.debug
     target = None

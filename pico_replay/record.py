@@ -8,6 +8,10 @@ machine that has nothing else: the stack spec, the root seed, the stack's git re
 scenario, map and waypoint graph *as simulated* (after ``map``/``start`` overrides) as JSON
 attachments ``scenario.json``, ``map.json`` and ``waypoints.json``.
 
+A component that raises ends the recording with a
+:class:`~pico_replay.errors.CrashError` naming it and the tick; the run up to it stays, finished,
+at ``<log>.part``.
+
 Stopping early. ``should_stop`` is polled between ticks (the CLI sets it from SIGINT), so the log
 ends on a whole tick, is closed normally, and its outcome (derived from the events so far) is
 marked ``interrupted``. A ``KeyboardInterrupt`` raised inside the loop is handled the same way, on
@@ -23,8 +27,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pico_stack
+from pico_replay.errors import CrashError, PicoError
 from pico_replay.log.metadata import Mission, RunMetadata, Source, git_revision
 from pico_replay.log.writer import Compression, LogWriter
+from pico_replay.run.guard import build_guarded
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome
 from pico_stack.geometry import Pose2
@@ -33,7 +39,6 @@ from pico_stack.maps.model import MissionKind, Scenario
 from pico_stack.maps.scenario_json import scenario_to_json
 from pico_stack.maps.vector_json import vector_map_to_json
 from pico_stack.maps.waypoints_json import waypoints_to_json
-from pico_stack.stacks.build import build_stack
 from pico_stack.stacks.spec import StackSpec
 
 __all__ = ["Progress", "RecordResult", "load_scenario", "record", "scenario_attachments"]
@@ -120,7 +125,7 @@ def record(
         params=(*scenario.params, *params),
         seed=root_seed,
     )
-    robot_stack = build_stack(
+    robot_stack = build_guarded(
         spec,
         known_map=scenario.map,
         waypoints=scenario.waypoints,
@@ -168,6 +173,11 @@ def record(
                     break
         except KeyboardInterrupt:
             interrupted = True
+        except PicoError as err:
+            if err.exit_code != 4:
+                raise
+            # The writer finishes the run so far at its .part (see LogWriter), for inspection.
+            raise CrashError(f"{err}; the run up to it is kept in {writer.part}") from err
         # Interrupted: the writer derives a best-effort outcome from the events so far.
         path = writer.close(None if interrupted else run.outcome, interrupted=interrupted)
     return RecordResult(

@@ -25,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
+import math
 import os
 import re
 import shutil
@@ -43,13 +44,14 @@ from pico_replay.errors import LogError, PicoError
 from pico_replay.log.metadata import RunMetadata, Source, git_revision
 from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import LogWriter
+from pico_replay.run.guard import build_guarded
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack, TickRecord
 from pico_stack.maps.model import Scenario, VectorMap, WaypointGraph
 from pico_stack.maps.scenario_json import scenario_from_dict
 from pico_stack.maps.vector_json import parse_vector_map
 from pico_stack.maps.waypoints_json import parse_waypoints
-from pico_stack.stacks import StackSpec, build_stack
+from pico_stack.stacks import StackSpec
 
 __all__ = [
     "KnownWorld",
@@ -70,6 +72,18 @@ __all__ = [
 
 class ReplayError(PicoError):
     """A replay cannot be set up as asked (bad window, unusable revision, not a sim log)."""
+
+
+class RevisionError(ReplayError):
+    """The subprocess that ran a revision's stack failed; ``exit_code`` is the one it gave."""
+
+
+class UntrustedSpecError(ReplayError):
+    """A log's stack spec names an import path (``module:attr``) that nobody asked to run.
+
+    A log is data: importing what it names would run any code that comes with it (a ``.py``
+    beside a golden log is importable from the working folder). Only the user's own command line
+    (``--stack``, ``--component``) or an explicit ``--trust-log`` may name code to import."""
 
 
 # -- window -------------------------------------------------------------------------------------
@@ -94,7 +108,14 @@ class TimePoint:
             if "." in match["value"]:
                 raise ReplayError(f"{option} {text!r}: a tick index is a whole number")
             return cls(tick=int(match["value"]))
-        return cls(seconds=float(match["value"]))
+        seconds = float(match["value"])
+        if not math.isfinite(seconds):
+            raise ReplayError(f"{option} {text!r}: expected a finite number of seconds")
+        return cls(seconds=seconds)
+
+    def text(self) -> str:
+        """This point as the option value that gives it (``250t``, ``12.5``)."""
+        return f"{self.tick}t" if self.tick is not None else f"{self.seconds:g}"
 
     def reached(self, record: TickRecord, first_ns: int) -> bool:
         """Whether ``record`` is at or after this point."""
@@ -117,12 +138,28 @@ class Window:
     def __post_init__(self) -> None:
         if self.warmup not in ("full", "none"):
             try:
-                if float(self.warmup) < 0:
+                seconds = float(self.warmup)
+                if not math.isfinite(seconds) or seconds < 0:
                     raise ValueError
             except ValueError:
                 raise ReplayError(
-                    f"--warmup {self.warmup!r}: expected full, none or seconds >= 0"
+                    f"--warmup {self.warmup!r}: expected full, none or a finite number of "
+                    "seconds >= 0"
                 ) from None
+        start, end = self.start, self.end
+        if start is not None and end is not None:
+            empty = (
+                start.tick is not None and end.tick is not None and end.tick <= start.tick
+            ) or (
+                start.seconds is not None
+                and end.seconds is not None
+                and end.seconds <= start.seconds
+            )
+            if empty:
+                raise ReplayError(
+                    f"--from {start.text()} --to {end.text()}: the window is empty (--to is "
+                    "exclusive and must come after --from)"
+                )
 
     def to_args(self) -> list[str]:
         """The CLI options that express this window (for a revision's subprocess)."""
@@ -147,6 +184,7 @@ class Side:
     seed: int | None = None
     rev: str | None = None
     repo: Path | None = None
+    trust_log: bool = False  # let the log's spec name import paths (``--trust-log``)
 
     @property
     def overridden(self) -> bool:
@@ -171,11 +209,19 @@ class Side:
             args += ["--set", f"{key}={value}"]
         if self.seed is not None:
             args += ["--seed", str(self.seed)]
+        if self.trust_log:
+            args += ["--trust-log"]
         return args
 
 
-def resolve_spec(recorded: Mapping[str, object] | None, side: Side, log: Path) -> StackSpec:
-    """The spec of ``side``: the log's recorded spec with the side's overrides on top."""
+def resolve_spec(
+    recorded: Mapping[str, object] | None, side: Side, log: Path, *, overridable: bool = True
+) -> StackSpec:
+    """The spec of ``side``: the log's recorded spec with the side's overrides on top.
+
+    Raises :class:`UntrustedSpecError` when the log's spec names an import path that the side
+    does not override, unless ``side.trust_log``; ``overridable`` says whether the command has
+    ``--stack``/``--component`` to suggest in that error."""
     if recorded is None:
         if not side.stack:
             raise ReplayError(
@@ -184,12 +230,35 @@ def resolve_spec(recorded: Mapping[str, object] | None, side: Side, log: Path) -
         base = StackSpec(stack=side.stack)
     else:
         base = StackSpec.from_dict(recorded)
+        if not side.trust_log:
+            _refuse_import_paths(base, side, log, overridable)
     return StackSpec(
         stack=side.stack or base.stack,
         components=(*base.components, *side.components),
         params=(*base.params, *side.params),
         seed=base.seed if side.seed is None else side.seed,
     )
+
+
+def _refuse_import_paths(recorded: StackSpec, side: Side, log: Path, overridable: bool) -> None:
+    """Raise :class:`UntrustedSpecError` for the first import path of ``recorded`` (the log's
+    spec) that ``side`` does not replace by a choice of the user's own."""
+    named = [] if side.stack else [("stack", recorded.stack)]
+    overridden = {kind for kind, _ in side.components}
+    named += [(kind, ref) for kind, ref in recorded.components if kind not in overridden]
+    for kind, ref in named:
+        if ":" not in ref:
+            continue  # a built-in or registered name: resolved through the registry only
+        what, option = (
+            ("the stack", f"--stack {ref}")
+            if kind == "stack"
+            else (f"the {kind} component", f"--component {kind}={ref}")
+        )
+        how = f"pass {option} or --trust-log" if overridable else "pass --trust-log to run it"
+        raise UntrustedSpecError(
+            f"{log}: the log names {what} {ref!r}, an import path; a log is data and is not "
+            f"run: {how}"
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,10 +302,10 @@ def known_world(reader: LogReader) -> KnownWorld:
 
 
 def _build(spec: StackSpec, world: KnownWorld) -> Stack:
-    stack: Stack = build_stack(
+    """The stack of ``spec``, guarded: what it raises names the component and the tick."""
+    return build_guarded(
         spec, known_map=world.vector_map, waypoints=world.waypoints, mission=world.mission
     )
-    return stack
 
 
 # -- open loop ----------------------------------------------------------------------------------
@@ -347,11 +416,15 @@ def run_in_process(
             with LogWriter(
                 out, metadata=meta, attachments=reader.attachments(), force=force
             ) as writer:
-                for record in records_iter:
-                    writer.write_tick(record)
-                    records.append(record)
-                # Open loop: the inputs, and so the run that happened, are the recorded ones.
-                writer.close(sim.outcome if sim is not None else reader.summary().outcome)
+                try:
+                    for record in records_iter:
+                        writer.write_tick(record)
+                        records.append(record)
+                    # Open loop: the inputs, and so the run that happened, are the recorded ones.
+                    writer.close(sim.outcome if sim is not None else reader.summary().outcome)
+                except BaseException:
+                    writer.discard()  # a replay is derived data: a failed one leaves nothing
+                    raise
                 outcome = writer.outcome if sim is not None else None
         else:
             records = list(records_iter)
@@ -460,10 +533,13 @@ def run_from_revision(
         done = subprocess.run(args, capture_output=True, text=True, env=env, check=False)
         if done.returncode != 0:
             lines = (done.stderr or done.stdout).strip().splitlines()
-            raise ReplayError(
+            error = RevisionError(
                 f"the stack of revision {side.rev} ({commit[:10]}) failed: "
-                f"{lines[-1] if lines else f'exit code {done.returncode}'}"
+                f"{lines[-1].removeprefix('error: ') if lines else f'exit code {done.returncode}'}"
             )
+            # Its own exit code when it is one of ours (2 usage, 3 input, 4 crash); else a crash.
+            error.exit_code = done.returncode if done.returncode in (2, 3, 4) else 4
+            raise error
         with LogReader(target) as reader:
             records = list(reader.ticks())
             meta = reader.metadata()

@@ -29,6 +29,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
+from pico_replay.errors import OutputError
 from pico_replay.run.records import EventKind, TickRecord
 from pico_stack.frames import DebugGeometry, LaserScan, LinkCosts
 from pico_stack.geometry import Pose2, transform_points, wrap
@@ -958,9 +959,15 @@ def write_rrd(
         if differ is not None:
             differ.finish()
         rec.flush()
-    except BaseException:
+    except BaseException as err:
         rec.disconnect()
         tmp.unlink(missing_ok=True)
+        if isinstance(err, RuntimeError | OSError):  # rerun's file sink failed (a full disk)
+            raise OutputError(f"{target}: writing the recording failed: {err}") from err
         raise
     rec.disconnect()
-    os.replace(tmp, target)
+    try:
+        os.replace(tmp, target)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"{target}: cannot write: {err.strerror or err}") from err

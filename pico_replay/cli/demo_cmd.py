@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from pico_replay.cli._common import err_console, handle_errors
+from pico_replay.cli._common import err_console, handle_errors, out_console
 
 
 @handle_errors
@@ -21,13 +21,12 @@ def demo(
 
     Records the failure (MIN_LINE_LENGTH 50) in the simulator, replays it with the fix (20),
     diffs, re-simulates closed-loop and writes diff.json and diff.rrd."""
-    from rich.console import Console
 
     from pico_replay.demo import run_demo
     from pico_replay.report import print_summary
 
     result = run_demo(out_dir, force=force, say=err_console.print)
-    console = Console(highlight=False, soft_wrap=True)
+    console = out_console()
     console.print("\nopen-loop replay of the recorded ticks with the fix:")
     print_summary(result.open_loop, console, name=result.stuck_log.name)
     console.print("\nclosed-loop re-simulation with the fix:")

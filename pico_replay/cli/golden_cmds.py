@@ -1,8 +1,9 @@
 """``pico golden``: check, update, add and measure the coverage of a suite of golden logs.
 
 Exit codes (DESIGN.md): 0 every log passes (or the operation succeeded), 1 a log regressed,
-2 usage error (bad option, refused update), 3 a log is unreadable or cannot be checked (no
-provenance, a stack spec the working tree does not know).
+2 usage error (bad option, refused update or output), 3 a log is unreadable or cannot be checked
+(no provenance, a stack spec the working tree does not know, an import path the log names
+without ``--trust-log``), 4 the stack of a log crashed.
 """
 
 from __future__ import annotations
@@ -14,9 +15,19 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
+from rich.markup import escape
 
-from pico_replay.cli._common import err_console, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    PicoCommand,
+    check_outputs,
+    err_console,
+    fail,
+    handle_errors,
+    key_values,
+    one_line,
+)
 from pico_replay.files import atomic_write
+from pico_stack.errors import PicoError
 
 if TYPE_CHECKING:
     from pico_replay.golden.update import UpdatePlan
@@ -41,6 +52,16 @@ SetOption = Annotated[
 ]
 
 
+TrustLogOption = Annotated[
+    bool,
+    typer.Option(
+        "--trust-log",
+        help="Let the logs' stack specs name import paths (module:attr) and run them. A log is "
+        "data: without this only built-in and registered names are resolved.",
+    ),
+]
+
+
 def _params(items: list[str] | None) -> tuple[tuple[str, str], ...]:
     """Parse and validate ``--set`` overrides against the working tree's parameter tree."""
     from pico_stack.params import Params, apply_overrides
@@ -50,7 +71,7 @@ def _params(items: list[str] | None) -> tuple[tuple[str, str], ...]:
     return out
 
 
-@app.command("check")
+@app.command("check", cls=PicoCommand)
 @handle_errors
 def check(
     directory: Annotated[
@@ -72,11 +93,14 @@ def check(
         bool, typer.Option("--json", help="Print one JSON object on stdout.")
     ] = False,
     junit: Annotated[Path | None, typer.Option(help="Write a JUnit XML report here.")] = None,
+    force: Annotated[bool, typer.Option(help="Overwrite an existing JUnit report.")] = False,
+    trust_log: TrustLogOption = False,
 ) -> None:
     """Replay every golden log through the working tree's stack (open loop, the log's own
     recorded spec) and diff it against its recorded outputs under its tolerance file.
 
-    Exit codes: 0 all pass, 1 any regression, 2 usage error, 3 any log unreadable or unknown.
+    Exit codes: 0 all pass, 1 any regression, 2 usage error, 3 any log unreadable or unknown,
+    4 the stack of a log crashed.
     """
     from pico_replay.golden.check import LogResult
     from pico_replay.golden.runners import run_checks
@@ -92,8 +116,12 @@ def check(
             raise fail(
                 "--ray needs Ray, which is not installed: pip install 'pico-replay[ray]'", 2
             ) from None
+    from pico_replay.diff import find_tolerance_file
+
     params = _params(set_)
     logs = discover(list(directory or [DEFAULT_DIR]))
+    tolerance_files = {t for t in map(find_tolerance_file, logs) if t is not None}
+    check_outputs({"--junit": junit}, inputs=[*logs, *sorted(tolerance_files)], force=force)
     working = working_revision()
     out = err_console.print if as_json else typer.echo
 
@@ -105,7 +133,15 @@ def check(
             err_console.print(note)
 
     started = time.perf_counter()
-    suite = run_checks(logs, params, jobs=jobs, ray_address=ray, working=working, on_result=show)
+    suite = run_checks(
+        logs,
+        params,
+        jobs=jobs,
+        ray_address=ray,
+        working=working,
+        on_result=show,
+        trust_log=trust_log,
+    )
     wall = time.perf_counter() - started
     if as_json:
         typer.echo(json.dumps(suite.to_json(), indent=2, allow_nan=False))
@@ -162,7 +198,7 @@ def _describe(plan: UpdatePlan) -> list[str]:
     return lines
 
 
-@app.command("update")
+@app.command("update", cls=PicoCommand)
 @handle_errors
 def update(
     logs: Annotated[
@@ -181,6 +217,7 @@ def update(
     yes: Annotated[
         bool, typer.Option("--yes", "-y", help="Replace without asking (needed off a terminal).")
     ] = False,
+    trust_log: TrustLogOption = False,
 ) -> None:
     """Re-record golden references deliberately with the working tree's stack: stage each new
     log, show what changes, then replace the changed ones atomically after confirmation.
@@ -196,14 +233,19 @@ def update(
     params = _params(set_)
     targets = discover(list(logs or [DEFAULT_DIR]))
     plans: list[UpdatePlan] = []
-    failed = False
+    failed = 0  # the exit code of the worst failure: 3 a log that cannot be updated, 4 a crash
     try:
         for log in targets:
             try:
-                plan = stage_update(log, resimulate=resimulate, params=params)
+                plan = stage_update(log, resimulate=resimulate, params=params, trust_log=trust_log)
             except Exception as err:
-                err_console.print(f"[red]error:[/] {log.name}: {err}", markup=True)
-                failed = True
+                code = err.exit_code if isinstance(err, PicoError) else 4
+                crashed = "" if isinstance(err, PicoError) else f"crashed: {type(err).__name__}: "
+                err_console.print(
+                    f"[red]error:[/] {escape(log.name)}: {crashed}{escape(one_line(str(err)))}",
+                    markup=True,
+                )
+                failed = max(failed, 3 if code in (1, 2) else code)
                 continue
             plans.append(plan)
             for line in _describe(plan):
@@ -229,16 +271,16 @@ def update(
     finally:
         for plan in plans:
             discard_update(plan)
-    raise typer.Exit(3 if failed else 0)
+    raise typer.Exit(failed)
 
 
-@app.command("add")
+@app.command("add", cls=PicoCommand)
 @handle_errors
 def add(
     scenario: Annotated[Path, typer.Argument(help="Scenario JSON to record.", show_default=False)],
     directory: Annotated[Path, typer.Argument(help="The suite's folder.")] = DEFAULT_DIR,
     duration: Annotated[
-        float | None, typer.Option(min=0.0, help="Stop after this many simulated seconds.")
+        float | None, typer.Option(help="Stop after this many simulated seconds (> 0).")
     ] = None,
     seed: Annotated[int | None, typer.Option(help="Root seed (default: the scenario's).")] = None,
     set_: SetOption = None,
@@ -251,8 +293,10 @@ def add(
 
     Closed loop with the working tree's stack, into DIRECTORY, with a default tolerance file
     NAME.toml and its line in DIRECTORY/README.md."""
+    from pico_replay.cli.log_cmds import check_duration
     from pico_replay.golden.add import add_golden
 
+    check_duration(duration)
     if not scenario.is_file():
         raise fail(f"{scenario}: no such file", 2)
     result = add_golden(
@@ -269,7 +313,7 @@ def add(
     err_console.print(f"tolerances {result.tolerances}; README line in {result.readme}")
 
 
-@app.command("coverage")
+@app.command("coverage", cls=PicoCommand)
 @handle_errors
 def coverage(
     directory: Annotated[

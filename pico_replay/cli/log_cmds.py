@@ -3,7 +3,8 @@
 Exit codes (DESIGN.md): 0 success, 2 usage error, 3 unreadable or incomplete input. ``pico
 record`` interrupted by Ctrl-C finishes the log (it is complete and valid up to the last tick,
 its outcome marked interrupted) and exits 130, the shell's code for SIGINT, so scripts can tell
-a cut-short run from a finished one; a second Ctrl-C aborts at once and leaves ``<log>.part``.
+a cut-short run from a finished one; SIGTERM does the same and exits 143. A second signal aborts
+at once and leaves ``<log>.part``.
 ``pico info`` on a log without summary (a killed recording) prints what it recovered, warns on
 stderr and exits 3.
 """
@@ -11,6 +12,7 @@ stderr and exits 3.
 from __future__ import annotations
 
 import json
+import math
 import signal
 import sys
 from enum import StrEnum
@@ -20,7 +22,17 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    EXIT_SIGINT,
+    EXIT_SIGTERM,
+    check_input,
+    check_outputs,
+    err_console,
+    fail,
+    handle_errors,
+    key_values,
+    out_console,
+)
 
 if TYPE_CHECKING:
     from pico_replay.log.info import LogInfo
@@ -61,7 +73,7 @@ def record(
         list[str] | None, typer.Option("--set", help="Parameter override key=value (repeatable).")
     ] = None,
     duration: Annotated[
-        float | None, typer.Option(min=0.0, help="Stop after this many simulated seconds.")
+        float | None, typer.Option(help="Stop after this many simulated seconds (> 0).")
     ] = None,
     map_: Annotated[Path | None, typer.Option("--map", help="Use this map instead.")] = None,
     start: Annotated[
@@ -78,19 +90,26 @@ def record(
     from pico_replay.record import load_scenario
     from pico_replay.record import record as record_run
 
-    check_output(out, force)
+    check_duration(duration)
+    check_input(scenario, "scenario")
+    if map_ is not None:
+        check_input(map_, "map")
+    check_outputs(
+        {"-o": out}, inputs=[scenario, *([map_] if map_ else [])], force=force, logs=["-o"]
+    )
     components = dict(key_values(component, "--component"))
     params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
 
-    stop_requested = False
+    stop_requested: int | None = None  # the signal that asked to stop
 
-    def on_sigint(signum: int, frame: FrameType | None) -> None:
+    def on_signal(signum: int, frame: FrameType | None) -> None:
         nonlocal stop_requested
-        if stop_requested:
+        if stop_requested is not None:
             raise KeyboardInterrupt
-        stop_requested = True
-        err_console.print("stopping after this tick (Ctrl-C again to abort)…")
+        stop_requested = signum
+        name = "Ctrl-C" if signum == signal.SIGINT else "SIGTERM"
+        err_console.print(f"{name}: stopping after this tick (again to abort)…")
 
     bar = Progress(
         TextColumn("[bold]{task.description}"),
@@ -114,7 +133,7 @@ def record(
                 state=p.state or "",
             )
 
-    previous = signal.signal(signal.SIGINT, on_sigint)
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         with bar:
             result = record_run(
@@ -128,10 +147,11 @@ def record(
                 force=force,
                 compression=Compression(compression.value),
                 progress=on_progress,
-                should_stop=lambda: stop_requested,
+                should_stop=lambda: stop_requested is not None,
             )
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     o = result.outcome
     summary = (
         f"escaped={o.escaped} collisions={o.collisions} time={o.time_s:.2f} s"
@@ -141,7 +161,13 @@ def record(
     typer.echo(f"{result.path}: {result.ticks} ticks, {result.end_reason}, {summary}")
     if result.interrupted:
         err_console.print(f"interrupted: {result.path} is finished and valid up to the last tick")
-        raise typer.Exit(code=130)
+        raise typer.Exit(code=EXIT_SIGTERM if stop_requested == signal.SIGTERM else EXIT_SIGINT)
+
+
+def check_duration(duration: float | None, option: str = "--duration") -> None:
+    """Refuse a duration that is not a finite number of seconds > 0 (exit 2)."""
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise fail(f"{option} {duration}: expected a finite number of seconds > 0", 2)
 
 
 def _fmt(value: object) -> str:
@@ -153,11 +179,10 @@ def _fmt(value: object) -> str:
 
 
 def _render(log: LogInfo) -> None:
-    from rich.console import Console
     from rich.table import Table
 
     data = log.to_json()
-    out = Console(highlight=False, soft_wrap=True)
+    out = out_console()
     meta = log.summary.metadata
     out.print(f"[bold]{data['path']}[/]")
     out.print(f"  duration   {data['duration_s']:.3f} s, {data['ticks']} ticks")
@@ -210,6 +235,7 @@ def info(
     """Show a log's topics, run metadata, mission outcome and FSM timeline."""
     from pico_replay.log.info import log_info
 
+    check_input(log, "log")
     result = log_info(log)
     if json_:
         sys.stdout.write(json.dumps(result.to_json(), sort_keys=False) + "\n")
@@ -246,7 +272,10 @@ def import_command(
     from pico_replay.log.importer import import_bag
     from pico_replay.log.writer import Compression
 
-    check_output(out, force)
+    if not bag.exists():
+        raise fail(f"{bag}: no such file or folder", 3)
+    inputs = [bag, *([map_] if map_ else [])]
+    check_outputs({"-o": out}, inputs=inputs, force=force, logs=["-o"])
     map_json: bytes | None = None
     if map_ is not None:
         from pico_stack.maps.files import read_map

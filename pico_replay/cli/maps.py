@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from numpy.typing import NDArray
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors
+from pico_replay.cli._common import PicoCommand, check_outputs, err_console, fail, handle_errors
 from pico_replay.files import atomic_write
 from pico_stack.errors import PicoError
 from pico_stack.maps import MapFile, Scenario, VectorMap, WaypointGraph, read_any
@@ -54,7 +54,7 @@ def summary(path: Path, item: MapFile) -> str:
     )
 
 
-@app.command("check")
+@app.command("check", cls=PicoCommand)
 def check(
     files: Annotated[
         list[Path], typer.Argument(help="Map (JSON or heightmap), waypoint or scenario files.")
@@ -84,7 +84,7 @@ def _write_png(path: Path, image: NDArray[np.uint8]) -> None:
     atomic_write(path, buf.tobytes())
 
 
-@app.command("preview")
+@app.command("preview", cls=PicoCommand)
 @handle_errors
 def preview(
     files: Annotated[
@@ -109,9 +109,13 @@ def preview(
     targets = [out_dir / f"{path.stem}.png" for path, _ in items]
     if len(set(targets)) != len(targets):
         raise fail("two input files share a file stem; preview them into different folders")
-    for target in targets:
-        check_output(target, force)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise fail(f"-o {out_dir}: is not a folder", 2)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise fail(f"-o {out_dir}: cannot create the folder: {err.strerror or err}", 2) from None
+    check_outputs({f"-o {out_dir}:{t.name}": t for t in targets}, inputs=list(files), force=force)
     for (_, item), target in zip(items, targets, strict=True):
         if isinstance(item, Scenario):
             image = render_scenario(item, px_per_m=px_per_m, max_side_px=max_side, show_ids=ids)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from pico_replay.cli._common import check_output, fail, handle_errors, key_values
+from pico_replay.cli._common import check_input, check_outputs, handle_errors, key_values
 
 
 @handle_errors
@@ -21,6 +21,12 @@ def plot(
     ] = None,
     size: Annotated[int, typer.Option(min=100, max=4000, help="Image side in pixels.")] = 600,
     force: Annotated[bool, typer.Option(help="Overwrite an existing image.")] = False,
+    trust_log: Annotated[
+        bool,
+        typer.Option(
+            "--trust-log", help="Let the log's stack spec name an import path and run it."
+        ),
+    ] = False,
 ) -> None:
     """Draw the local world of one tick as a PNG (plotLocalWorld).
 
@@ -30,9 +36,10 @@ def plot(
     from pico_replay.files import atomic_write
     from pico_replay.local_plot import local_world_png
 
-    if not log.is_file():
-        raise fail(f"{log}: no such file", 3)
-    check_output(out, force)
-    png = local_world_png(log, tick, params=key_values(set_, "--set"), size_px=size)
+    check_input(log, "log")
+    check_outputs({"-o": out}, inputs=[log], force=force)
+    png = local_world_png(
+        log, tick, params=key_values(set_, "--set"), size_px=size, trust_log=trust_log
+    )
     atomic_write(out, png)
     typer.echo(str(out))

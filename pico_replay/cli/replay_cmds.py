@@ -9,7 +9,15 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    check_input,
+    check_outputs,
+    err_console,
+    fail,
+    handle_errors,
+    key_values,
+    out_console,
+)
 
 if TYPE_CHECKING:
     from pico_replay.run.records import Outcome, TickRecord
@@ -104,13 +112,22 @@ def replay(
         Path | None, typer.Option(help="Write a rerun recording of both runs and the diff here.")
     ] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing outputs.")] = False,
+    trust_log: Annotated[
+        bool,
+        typer.Option(
+            "--trust-log",
+            help="Let the log's stack spec name import paths (module:attr) and run them. A log "
+            "is data: without this only built-in and registered names are resolved.",
+        ),
+    ] = False,
 ) -> None:
     """Replay LOG's ticks through a stack version, deterministically; optionally diff.
 
     The recorded laser and odometry ticks are fed in lockstep, as fast as the stack runs, to the
     stack the log recorded (or the one the options name).
 
-    Exit codes: 0 no regression, 1 regression, 2 usage error, 3 unreadable or incomplete input.
+    Exit codes: 0 no regression, 1 regression, 2 usage error, 3 unreadable or incomplete input,
+    4 a crash (of a component, or of pico itself).
     """
     from pico_replay.diff import resolve_tolerances
     from pico_replay.diff.verdict import diff_runs
@@ -126,13 +143,17 @@ def replay(
     )
     from pico_replay.report import dumps, junit_xml, print_summary
 
-    if not log.is_file():
-        raise fail(f"{log}: no such file", 3)
-    for path in (out, junit, rrd):
-        if path is not None:
-            check_output(path, force)
+    check_input(log, "log")
     if check and (diff or closed_loop or rev or baseline_rev or stack or component or set_):
         raise fail("--check replays the log's own stack: it takes no --diff or overrides", 2)
+    if not diff:
+        _diff_only(tolerances=tolerances, tolerance=tolerance, json=as_json, junit=junit)
+    check_outputs(
+        {"-o": out, "--junit": junit, "--rrd": rrd},
+        inputs=_inputs(log, tolerances),
+        force=force,
+        logs=["-o"],
+    )
     window = Window(
         TimePoint.parse(from_, "--from") if from_ else None,
         TimePoint.parse(to, "--to") if to else None,
@@ -144,6 +165,7 @@ def replay(
         "params": key_values(set_, "--set"),
         "seed": seed,
         "repo": repo,
+        "trust_log": trust_log,
     }
     rev_is_baseline = rev is not None and diff and baseline_rev is None
     candidate = Side(rev=None if rev_is_baseline else rev, **overrides)  # type: ignore[arg-type]
@@ -180,7 +202,7 @@ def replay(
         base_stack = stack if _records_no_spec(log) else None
         base = run_side(
             log,
-            Side(stack=base_stack, rev=baseline_from, repo=repo),
+            Side(stack=base_stack, rev=baseline_from, repo=repo, trust_log=trust_log),
             closed_loop=closed_loop,
             window=window,
         )
@@ -219,9 +241,7 @@ def replay(
     if as_json:
         typer.echo(dumps(verdict))
     else:
-        from rich.console import Console
-
-        print_summary(verdict, Console(highlight=False, soft_wrap=True), name=log.name)
+        print_summary(verdict, out_console(), name=log.name)
     if junit is not None:
         atomic_write(junit, junit_xml([(log.stem, verdict)]))
     first = verdict.first_divergence
@@ -232,6 +252,22 @@ def replay(
         {"tick": first.tick, "t_s": first.t_s, "channel": first.channel} if first else None,
     )
     raise typer.Exit(verdict.exit_code)
+
+
+def _diff_only(**given: object) -> None:
+    """Refuse options that only a diff reads, given without ``--diff`` (they would be ignored)."""
+    for name, value in given.items():
+        if value:
+            option = "--" + name.replace("_", "-")
+            raise fail(f"{option} applies to a diff only: add --diff", 2)
+
+
+def _inputs(log: Path, tolerances: Path | None) -> list[Path]:
+    """The files a replay reads: the log and its tolerance file (given or found beside it)."""
+    from pico_replay.diff import find_tolerance_file
+
+    found = tolerances or find_tolerance_file(log)
+    return [log, *([found] if found is not None else [])]
 
 
 def _records_no_spec(log: Path) -> bool:
@@ -296,9 +332,8 @@ def view(
     from pico_replay.replay import known_world
     from pico_replay.rerun_view import write_rrd
 
-    if not log.is_file():
-        raise fail(f"{log}: no such file", 3)
-    check_output(out, force)
+    check_input(log, "log")
+    check_outputs({"-o": out}, inputs=[log], force=force)
     with LogReader(log) as reader:
         world = known_world(reader)
         write_rrd(

@@ -40,10 +40,16 @@ class LogResult:
     diff: DiffResult
     provenance: Provenance | None = None
     error: str | None = None
+    crashed: bool = False  # the error is a crash of the stack (exit code 4), not a bad log
 
     @property
     def verdict(self) -> Verdict:
         return self.diff.verdict
+
+    @property
+    def exit_code(self) -> int:
+        """4 for a crash of the stack, else the diff's: 0 pass, 1 regression, 3 error."""
+        return 4 if self.crashed else self.diff.exit_code
 
     def headline(self) -> str:
         """One line: verdict, log name and, for a regression, the first divergence."""
@@ -90,7 +96,7 @@ class LogResult:
             "name": self.name,
             "path": str(self.path),
             "verdict": self.verdict.value,
-            "exit_code": self.diff.exit_code,
+            "exit_code": self.exit_code,
             "error": self.error,
             "provenance": prov.to_json() if prov is not None else None,
             "recorded_by_other_commit": (
@@ -100,15 +106,22 @@ class LogResult:
         }
 
 
-def error_result(name: str, path: Path, message: str, prov: Provenance | None = None) -> LogResult:
+def error_result(
+    name: str, path: Path, message: str, prov: Provenance | None = None, *, crashed: bool = False
+) -> LogResult:
     """The result of a log that could not be checked at all (no data never passes)."""
     empty = diff_runs([], [])
-    return LogResult(name, path, dataclasses.replace(empty, errors=(message,)), prov, message)
+    diff = dataclasses.replace(empty, errors=(message,))
+    return LogResult(name, path, diff, prov, message, crashed)
 
 
-def check_log(path: Path, params: Sequence[tuple[str, str]] = ()) -> LogResult:
+def check_log(
+    path: Path, params: Sequence[tuple[str, str]] = (), trust_log: bool = False
+) -> LogResult:
     """Check the golden log at ``path`` with the working tree's stack (``params`` on top of its
-    recorded spec). Never raises for a bad log: every problem becomes an ``error`` result."""
+    recorded spec). Never raises for a bad log: every problem becomes an ``error`` result, a
+    crash of the stack a ``crashed`` one. An import path in the log's spec is an error unless
+    ``trust_log`` (a log is data, see :func:`~pico_replay.replay.resolve_spec`)."""
     name = path.name
     prov: Provenance | None = None
     try:
@@ -119,9 +132,9 @@ def check_log(path: Path, params: Sequence[tuple[str, str]] = ()) -> LogResult:
             metadata = reader.metadata()
             prov = provenance(metadata, path)
             world = known_world(reader)
-        side = Side(params=tuple(params))
+        side = Side(params=tuple(params), trust_log=trust_log)
         try:
-            spec = resolve_spec(prov.stack, side, path)
+            spec = resolve_spec(prov.stack, side, path, overridable=False)
             build_stack(
                 spec, known_map=world.vector_map, waypoints=world.waypoints, mission=world.mission
             )
@@ -132,9 +145,10 @@ def check_log(path: Path, params: Sequence[tuple[str, str]] = ()) -> LogResult:
         candidate = run_side(path, side)
         baseline = recorded_side(path)
     except PicoError as err:
-        return error_result(name, path, str(err), prov)
+        return error_result(name, path, str(err), prov, crashed=err.exit_code == 4)
     except Exception as err:  # the stack under test is arbitrary code: report, do not crash
-        return error_result(name, path, f"the stack raised {type(err).__name__}: {err}", prov)
+        message = f"the stack raised {type(err).__name__}: {err}"
+        return error_result(name, path, message, prov, crashed=True)
     return LogResult(
         name, path, findings_only(diff_runs(baseline.records, candidate.records, tolerances)), prov
     )

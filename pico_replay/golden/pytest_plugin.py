@@ -6,6 +6,10 @@ when ``pico golden check`` would pass the log, fails on a regression with the on
 the first divergence as its text, and fails on an error (unreadable log, unknown stack spec,
 missing provenance) with the reason. Items are named ``golden::<log name>`` and take ``-k``.
 
+A log is data: a log whose stack spec names an import path (``module:attr``) fails with the
+reason instead of importing it (``python -m pytest`` has the working folder on ``sys.path``, so a
+``.py`` beside a golden log would run), unless ``--pico-golden-trust-log`` is given.
+
 Nothing heavy is imported until a golden item runs, so the plugin costs nothing to a test run
 that does not use it.
 """
@@ -36,6 +40,12 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default=[],
         metavar="DIR",
         help="Add one test per golden log (*.mcap) in DIR (repeatable).",
+    )
+    group.addoption(
+        "--pico-golden-trust-log",
+        action="store_true",
+        default=False,
+        help="Let the golden logs' stack specs name import paths (module:attr) and run them.",
     )
 
 
@@ -68,7 +78,8 @@ class GoldenItem(pytest.Item):
         from pico_replay.diff import Verdict
         from pico_replay.golden.check import check_log
 
-        result = check_log(self.log)
+        trust = bool(self.config.getoption("--pico-golden-trust-log"))
+        result = check_log(self.log, trust_log=trust)
         if result.verdict is not Verdict.PASS:
             raise GoldenLogError("\n".join([result.headline(), *result.divergence_lines()]))
 

@@ -50,6 +50,9 @@ class SuiteResult:
 
     @property
     def exit_code(self) -> int:
+        """4 if the stack of any log crashed, else 3 any error, 1 any regression, 0 all pass."""
+        if any(r.crashed for r in self.results):
+            return 4
         return {Verdict.PASS: 0, Verdict.REGRESSION: 1, Verdict.ERROR: 3}[self.verdict]
 
     def totals(self) -> dict[str, int]:
@@ -83,15 +86,19 @@ def _process_context() -> multiprocessing.context.BaseContext:
 
 
 def _in_processes(
-    logs: Sequence[Path], params: tuple[tuple[str, str], ...], jobs: int
+    logs: Sequence[Path], params: tuple[tuple[str, str], ...], jobs: int, trust_log: bool
 ) -> Iterator[LogResult]:
     workers = min(jobs, len(logs))
     with ProcessPoolExecutor(max_workers=workers, mp_context=_process_context()) as pool:
-        yield from pool.map(check_log, logs, repeat(params))
+        yield from pool.map(check_log, logs, repeat(params), repeat(trust_log))
 
 
 def check_log_data(
-    name: str, data: bytes, tolerance: tuple[str, bytes] | None, params: tuple[tuple[str, str], ...]
+    name: str,
+    data: bytes,
+    tolerance: tuple[str, bytes] | None,
+    params: tuple[tuple[str, str], ...],
+    trust_log: bool = False,
 ) -> LogResult:
     """Check a golden log given as bytes (with its tolerance file's name and bytes), in a private
     temporary folder: what a Ray task runs."""
@@ -100,7 +107,7 @@ def check_log_data(
         log.write_bytes(data)
         if tolerance is not None:
             (Path(tmp) / tolerance[0]).write_bytes(tolerance[1])
-        return check_log(log, params)
+        return check_log(log, params, trust_log)
 
 
 def _relocate(result: LogResult, original: Path) -> LogResult:
@@ -116,7 +123,7 @@ def _relocate(result: LogResult, original: Path) -> LogResult:
 
 
 def _on_ray(
-    logs: Sequence[Path], params: tuple[tuple[str, str], ...], address: str
+    logs: Sequence[Path], params: tuple[tuple[str, str], ...], address: str, trust_log: bool
 ) -> Iterator[LogResult]:
     try:
         import ray
@@ -133,7 +140,7 @@ def _on_ray(
         for log in logs:
             tol = find_tolerance_file(log)
             shipped = (tol.name, tol.read_bytes()) if tol is not None else None
-            refs.append(task.remote(log.name, log.read_bytes(), shipped, params))
+            refs.append(task.remote(log.name, log.read_bytes(), shipped, params, trust_log))
         for log, ref in zip(logs, refs, strict=True):
             yield _relocate(ray.get(ref), log)
     finally:
@@ -149,19 +156,21 @@ def run_checks(
     ray_address: str | None = None,
     working: Revision | None = None,
     on_result: Callable[[LogResult], None] | None = None,
+    trust_log: bool = False,
 ) -> SuiteResult:
     """Check every log of ``logs`` (with parameter overrides ``params``) and collect the results
     in the order given; ``on_result`` sees each result as soon as it (and every earlier one) is
-    ready. ``jobs`` > 1 uses that many worker processes; ``ray_address`` runs Ray tasks instead."""
+    ready. ``jobs`` > 1 uses that many worker processes; ``ray_address`` runs Ray tasks instead.
+    ``trust_log`` lets the logs' specs name import paths (see :func:`check_log`)."""
     if jobs < 1:
         raise GoldenError(f"--jobs {jobs}: expected at least 1")
     overrides = tuple(params)
     if ray_address is not None:
-        stream: Iterable[LogResult] = _on_ray(logs, overrides, ray_address)
+        stream: Iterable[LogResult] = _on_ray(logs, overrides, ray_address, trust_log)
     elif jobs > 1 and len(logs) > 1:
-        stream = _in_processes(logs, overrides, jobs)
+        stream = _in_processes(logs, overrides, jobs, trust_log)
     else:
-        stream = (check_log(log, overrides) for log in logs)
+        stream = (check_log(log, overrides, trust_log) for log in logs)
     results: list[LogResult] = []
     for result in stream:
         results.append(result)

@@ -71,18 +71,26 @@ class UpdatePlan:
 
 
 def stage_update(
-    log: Path, *, resimulate: bool = False, params: Sequence[tuple[str, str]] = ()
+    log: Path,
+    *,
+    resimulate: bool = False,
+    params: Sequence[tuple[str, str]] = (),
+    trust_log: bool = False,
 ) -> UpdatePlan:
     """Write the updated log of ``log`` to :func:`staged_path` and describe the change.
 
-    Raises a ``PicoError`` when the log has no provenance, its spec cannot be built, or (with
-    ``resimulate``) it has no attached scenario."""
+    Raises a ``PicoError`` when the log has no provenance, its spec cannot be built (or names an
+    import path and not ``trust_log``), or (with ``resimulate``) it has no attached scenario."""
     with LogReader(log) as reader:
         old = provenance(reader.metadata(), log)
     staged = staged_path(log)
     try:
         new_run = run_side(
-            log, Side(params=tuple(params)), closed_loop=resimulate, out=staged, force=True
+            log,
+            Side(params=tuple(params), trust_log=trust_log),
+            closed_loop=resimulate,
+            out=staged,
+            force=True,
         )
         before = recorded_side(log)
         with LogReader(staged) as reader:

@@ -16,8 +16,9 @@ been read whole, so what the parent handed over reaches the OS even if the paren
 end of input (the parent closed the pipe, or died) the sink stops, dropping only a command cut
 short. It then reports on stdout, as u64s in command order, the file offset of each RAW and the
 offset, record length and compressed size of each CHUNK, which the parent needs for the summary.
-It ignores SIGINT, so that Ctrl-C in a terminal lets the parent finish the log. An error ends it
-with a traceback on stderr and exit status 1.
+It ignores SIGINT and SIGTERM, so that Ctrl-C in a terminal (or a SIGTERM to the process group)
+lets the parent finish the log; it still ends when the parent does, at the end of its input. An
+error ends it with a traceback on stderr and exit status 1.
 """
 
 from __future__ import annotations
@@ -143,6 +144,7 @@ def run(fd: int, compression: str, commands: BinaryIO, report: BinaryIO) -> None
 
 def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # (sent to a process group, as SIGINT is)
     run(int(sys.argv[1]), sys.argv[2], sys.stdin.buffer, sys.stdout.buffer)
     # Everything is written (unbuffered) and reported: skip the interpreter's teardown, which
     # the parent would otherwise wait for when it closes the log.

@@ -31,12 +31,22 @@ never replaces an existing file halfway and a finished ``<name>`` is always comp
 that is killed (SIGKILL, power loss) leaves ``<name>.part``: a valid MCAP prefix without summary,
 which :class:`~pico_replay.log.reader.LogReader` (and ``pico info``) reads up to its last complete
 chunk and reports as incomplete. A recording whose driver raises is finished properly but also
-left at ``<name>.part``, for inspection. An existing ``<name>`` or ``<name>.part`` is never
-overwritten unless ``force`` is given.
+left at ``<name>.part``, for inspection. A write that fails (a full disk, an I/O error) cannot be
+finished: its ``.part`` is removed and the failure raised as an
+:class:`~pico_replay.errors.OutputError` naming the log. An existing ``<name>`` or
+``<name>.part`` is never overwritten unless ``force`` is given.
+
+One writer per log. The ``.part`` is created exclusively (``O_EXCL``) and locked (``flock``)
+until it has been renamed onto its final name, so a second writer of the same log, even with
+``force``, fails with "another process is writing" instead of writing into the first one's file;
+``force`` replaces only a ``.part`` nobody holds (one left by a killed recording).
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import os
 from collections.abc import Mapping
 from enum import StrEnum
@@ -47,7 +57,7 @@ from typing import IO, Final, NoReturn
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 
 from pico_replay import __version__
-from pico_replay.errors import OutputExistsError
+from pico_replay.errors import LogError, OutputError, OutputExistsError
 from pico_replay.log import schema
 from pico_replay.log.codec import Channel, TickPacker
 from pico_replay.log.mcap_writer import McapWriter
@@ -98,6 +108,35 @@ def part_path(path: Path) -> Path:
     return path.with_name(path.name + ".part")
 
 
+def _open_part(part: Path, force: bool) -> IO[bytes]:
+    """Create ``part`` exclusively (or, with ``force``, take over one nobody holds) and lock it.
+
+    Raises :class:`OutputExistsError` for an existing part without ``force`` and
+    :class:`OutputError` when another process holds it or it cannot be created."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+    try:
+        try:
+            fd = os.open(part, flags, 0o666)
+        except FileExistsError:
+            if not force:
+                raise OutputExistsError(
+                    f"{part}: exists already: another process is writing it, or a recording "
+                    "was killed (use --force to overwrite)"
+                ) from None
+            fd = os.open(part, os.O_WRONLY | getattr(os, "O_CLOEXEC", 0))
+    except OSError as err:
+        raise OutputError(f"{part}: cannot create: {err.strerror or err}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as err:
+        os.close(fd)
+        if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise OutputError(f"another process is writing {part}") from None
+        raise OutputError(f"{part}: cannot lock: {err.strerror or err}") from None
+    os.ftruncate(fd, 0)  # (a stale part taken over with force)
+    return os.fdopen(fd, "wb", buffering=0)
+
+
 def _media_type(name: str) -> str:
     return "application/json" if name.endswith(".json") else "application/octet-stream"
 
@@ -123,14 +162,13 @@ class LogWriter:
     ) -> None:
         self.path = Path(path)
         self.part = part_path(self.path)
-        for existing in (self.path, self.part):
-            if existing.exists() and not force:
-                raise OutputExistsError(f"{existing}: exists already (use --force to overwrite)")
+        if self.path.exists() and not force:
+            raise OutputExistsError(f"{self.path}: exists already (use --force to overwrite)")
         self.metadata = metadata
         self._chunk_size = chunk_size
         self._flush_interval_ns = flush_interval_ns
         # Unbuffered: the MCAP writer writes whole records to the file descriptor.
-        self._file: IO[bytes] = open(self.part, "wb", buffering=0)  # noqa: SIM115 (see close())
+        self._file: IO[bytes] = _open_part(self.part, force)
         try:
             self._writer = McapWriter(
                 self._file,
@@ -140,14 +178,18 @@ class LogWriter:
             )
         except BaseException:
             self._file.close()
+            self.part.unlink(missing_ok=True)
             raise
         try:
             self._writer.add_metadata(RUN_RECORD, metadata.to_record())
             for name, data in sorted((attachments or {}).items()):
                 self._writer.add_attachment(name, _media_type(name), data)
-        except BaseException:
+        except BaseException as err:
             self._writer.abandon()
             self._file.close()
+            self.part.unlink(missing_ok=True)
+            if isinstance(err, OSError | LogError):
+                raise self._write_failed(err) from err
             raise
         self._schemas: dict[str, int] = {}
         self._packer = TickPacker(self._add_channel)
@@ -197,7 +239,25 @@ class LogWriter:
         # _flushed_ns is only moved on by _encode_pending, so it may lag behind a cut the size
         # rule made there: then this fires early, never late, and the time rule stays exact.
         if t_ns - self._flushed_ns >= self._flush_interval_ns or len(self._pending) >= _BATCH_TICKS:
-            self._encode_pending()
+            try:
+                self._encode_pending()
+            except (OSError, LogError) as err:
+                self._abort()
+                raise self._write_failed(err) from err
+
+    def _write_failed(self, err: OSError | LogError) -> OutputError:
+        """A failed write as one error naming the log (its ``.part`` is gone already)."""
+        why = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        return OutputError(f"{self.path}: writing the log failed: {why}")
+
+    def _abort(self) -> None:
+        """Stop at once after a failed write: stop the child, close and remove the part."""
+        self._closed = True
+        with contextlib.suppress(Exception):
+            self._writer.abandon()
+        with contextlib.suppress(OSError):
+            self._file.close()
+        self.part.unlink(missing_ok=True)
 
     def _out_of_order(self, tick: Tick) -> NoReturn:
         if self.tick_count and tick.index <= self._last_index:
@@ -235,18 +295,24 @@ class LogWriter:
 
         ``outcome`` defaults to one derived from the events written (simulated runs only).
         """
-        self._finish(outcome, interrupted=interrupted)
-        os.replace(self.part, self.path)
+        try:
+            self._finish(outcome, interrupted=interrupted, rename=True)
+        except (OSError, LogError) as err:
+            self.part.unlink(missing_ok=True)
+            raise self._write_failed(err) from err
         return self.path
 
     def discard(self) -> None:
-        """Close the log and delete it (for a conversion that failed half way)."""
+        """Close the log and delete it (for a conversion or replay that failed half way)."""
         try:
-            self._finish(None, interrupted=True)
+            if not self._closed:
+                self._abort()
         finally:
             self.part.unlink(missing_ok=True)
 
-    def _finish(self, outcome: Outcome | None, *, interrupted: bool) -> None:
+    def _finish(self, outcome: Outcome | None, *, interrupted: bool, rename: bool = False) -> None:
+        """Finish the file; with ``rename`` move it onto its final name while it is still
+        locked, so no other writer can take the part over in between."""
         if self._closed:
             return
         self._closed = True
@@ -266,6 +332,8 @@ class LogWriter:
                 )
             self._writer.finish()
             os.fsync(self._file.fileno())
+            if rename:
+                os.replace(self.part, self.path)
         finally:
             self._writer.abandon()  # (no-op after finish) never leave the child running
             self._file.close()
@@ -282,6 +350,11 @@ class LogWriter:
         if exc_type is None:
             if not self._closed:
                 self.close()
+        elif isinstance(exc, OSError | LogError | OutputError):
+            self.discard()  # a failed write cannot be finished (see module doc)
         else:
             # Keep what was recorded, finished and readable, at the .part name (see module doc).
-            self._finish(None, interrupted=True)
+            try:
+                self._finish(None, interrupted=True)
+            except (OSError, LogError):
+                self.part.unlink(missing_ok=True)
