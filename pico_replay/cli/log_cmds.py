@@ -1,6 +1,7 @@
 """``pico record``, ``pico info`` and ``pico import``: make logs and say what is in them.
 
-Exit codes (DESIGN.md): 0 success, 2 usage error, 3 unreadable or incomplete input. ``pico
+Exit codes (DESIGN.md): 0 success, 2 usage error, 3 unreadable or incomplete input, 4 a crash
+(a component that raised, named with its tick: the run so far stays at ``<log>.part``). ``pico
 record`` interrupted by Ctrl-C finishes the log (it is complete and valid up to the last tick,
 its outcome marked interrupted) and exits 130, the shell's code for SIGINT, so scripts can tell
 a cut-short run from a finished one; SIGTERM does the same and exits 143. A second signal aborts

@@ -8,7 +8,7 @@ from importlib.metadata import EntryPoint
 import numpy as np
 import pytest
 
-from pico_stack.errors import ParamError, RegistryError
+from pico_stack.errors import ComponentError, ParamError, RegistryError
 from pico_stack.frames import LaserScan
 from pico_stack.params import Params
 from pico_stack.perception import Features, SplitMergePerception
@@ -169,3 +169,50 @@ def test_component_streams_are_independent_and_seeded() -> None:
         )
     )
     assert s1.perception.draw == s2.perception.draw
+
+
+def failing_perception(params: Params, rng: np.random.Generator) -> object:
+    """A component factory whose component raises on its first scan."""
+
+    def perceive(scan: LaserScan) -> Features:
+        raise ZeroDivisionError("no walls to divide by")
+
+    return perceive
+
+
+def failing_factory(params: Params, rng: np.random.Generator) -> object:
+    raise KeyError("missing calibration")
+
+
+def test_a_callable_that_is_no_factory_says_what_a_factory_is() -> None:
+    with pytest.raises(RegistryError, match=r"stack 'os:getcwd' is not a factory: a stack factory"):
+        build_stack(StackSpec("os:getcwd"))
+    with pytest.raises(RegistryError, match="is not callable"):
+        build_stack(StackSpec("os:sep"))
+    with pytest.raises(RegistryError, match=r"perception component 'os:getcwd' is not a factory"):
+        build_stack(StackSpec(components=(("perception", "os:getcwd"),)))
+
+
+def test_a_factory_that_raises_is_a_component_error() -> None:
+    ref = "tests.pico_stack.stacks.test_registry:failing_factory"
+    with pytest.raises(ComponentError, match="component perception raised while it was built: "):
+        build_stack(StackSpec(components=(("perception", ref),)))
+    assert ComponentError.exit_code == 4
+
+
+def test_guarded_components_name_themselves_and_unguarded_ones_stay_as_built() -> None:
+    ref = "tests.pico_stack.stacks.test_registry:failing_perception"
+    spec = StackSpec(components=(("perception", ref),))
+    scan = LaserScan(0, -2.0, 0.004, 0.01, 10.0, np.full(1000, 2.0, dtype=np.float32))
+    guarded = build_stack(spec, guard=True)
+    with pytest.raises(ComponentError) as caught:
+        guarded.perception(scan)
+    assert str(caught.value) == (
+        "component perception raised: ZeroDivisionError: no walls to divide by"
+    )
+    assert str(caught.value.at_tick(57)).startswith("component perception raised at tick 57: ")
+    with pytest.raises(ZeroDivisionError):
+        build_stack(spec).perception(scan)
+    counting = "tests.pico_stack.stacks.test_registry:CountingPerception"
+    wrapped = build_stack(StackSpec(components=(("perception", counting),)), guard=True)
+    assert isinstance(wrapped.perception.draw, float)  # attributes reach the component
