@@ -111,11 +111,18 @@ def preview(
         raise fail("two input files share a file stem; preview them into different folders")
     if out_dir.exists() and not out_dir.is_dir():
         raise fail(f"-o {out_dir}: is not a folder", 2)
+    created = not out_dir.exists()
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise fail(f"-o {out_dir}: cannot create the folder: {err.strerror or err}", 2) from None
-    check_outputs({f"-o {out_dir}:{t.name}": t for t in targets}, inputs=list(files), force=force)
+    try:
+        for target in targets:
+            check_outputs({"-o": target}, inputs=list(files), force=force)
+    except typer.Exit:
+        if created:
+            out_dir.rmdir()  # refused: leave nothing behind
+        raise
     for (_, item), target in zip(items, targets, strict=True):
         if isinstance(item, Scenario):
             image = render_scenario(item, px_per_m=px_per_m, max_side_px=max_side, show_ids=ids)

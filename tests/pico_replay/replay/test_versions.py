@@ -108,6 +108,19 @@ def test_unknown_revision_is_one_line(escape_log: Path, two_commit_repo: Path) -
     assert len(err.strip().splitlines()) == 1
 
 
+def test_a_crash_in_a_revisions_subprocess_keeps_its_exit_code(
+    escape_log: Path, two_commit_repo: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "boom_lines.py").write_text("def boom(params, rng):\n    return lambda scan: 1 / 0\n")
+    monkeypatch.setenv("PYTHONPATH", str(site))  # for the subprocess only (the candidate)
+    code, _, err = _replay(str(escape_log), "--rev", "HEAD", "--repo", str(two_commit_repo),
+                           "--component", "perception=boom_lines:boom")  # fmt: skip
+    assert code == 4, err  # a crash, never the 1 of a regression nor a usage error
+    assert "component perception raised at tick 0: ZeroDivisionError" in err
+
+
 def _install_plugin(site: Path, target: str) -> None:
     """A distribution on ``site`` declaring perception ``strict`` in our entry-point group."""
     (site / "strict_lines.py").write_text(
