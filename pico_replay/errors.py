@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from pico_stack.errors import PicoError
 
-__all__ = ["CrashError", "LogError", "OutputError", "OutputExistsError", "PicoError", "SimError"]
+__all__ = [
+    "CrashError",
+    "LogError",
+    "LogWriteError",
+    "OutputError",
+    "OutputExistsError",
+    "PicoError",
+    "SimError",
+]
 
 
 class SimError(PicoError):
@@ -25,6 +33,14 @@ class OutputError(PicoError):
 
 class OutputExistsError(OutputError):
     """An output file exists and ``--force`` was not given."""
+
+
+class LogWriteError(OutputError, LogError):
+    """Writing a log failed (a full disk, its writer process died); its ``.part`` is removed.
+    An :class:`OutputError` (exit code 2) and, for callers that handle a log's errors, a
+    :class:`LogError`."""
+
+    exit_code = 2
 
 
 class CrashError(PicoError):

@@ -19,7 +19,7 @@ import hashlib
 import json
 import math
 import os
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -879,6 +879,15 @@ def _blueprint(
     )
 
 
+def _sink_call(target: Path, call: Callable[[], None]) -> None:
+    """``call()``, a call of rerun's file sink, with its failure (a full disk, which rerun
+    raises as a ``RuntimeError``) as an :class:`OutputError` naming ``target``."""
+    try:
+        call()
+    except (RuntimeError, OSError) as err:
+        raise OutputError(f"{target}: writing the recording failed: {err}") from err
+
+
 def write_rrd(
     path: str | os.PathLike[str],
     *,
@@ -925,7 +934,7 @@ def write_rrd(
         list(runs), compare=compare, divergence=divergence, vector_map=vector_map
     )
     try:
-        rec.save(tmp, default_blueprint=blueprint)
+        _sink_call(target, lambda: rec.save(tmp, default_blueprint=blueprint))
         rec.send_recording_name(
             f"{application_id}: {' vs '.join(runs)}"
             + (f", {divergence.describe()}" if divergence else "")
@@ -958,12 +967,10 @@ def write_rrd(
             writer.finish()
         if differ is not None:
             differ.finish()
-        rec.flush()
-    except BaseException as err:
+        _sink_call(target, rec.flush)
+    except BaseException:
         rec.disconnect()
         tmp.unlink(missing_ok=True)
-        if isinstance(err, RuntimeError | OSError):  # rerun's file sink failed (a full disk)
-            raise OutputError(f"{target}: writing the recording failed: {err}") from err
         raise
     rec.disconnect()
     try:

@@ -33,7 +33,7 @@ which :class:`~pico_replay.log.reader.LogReader` (and ``pico info``) reads up to
 chunk and reports as incomplete. A recording whose driver raises is finished properly but also
 left at ``<name>.part``, for inspection. A write that fails (a full disk, an I/O error) cannot be
 finished: its ``.part`` is removed and the failure raised as an
-:class:`~pico_replay.errors.OutputError` naming the log. An existing ``<name>`` or
+:class:`~pico_replay.errors.LogWriteError` naming the log. An existing ``<name>`` or
 ``<name>.part`` is never overwritten unless ``force`` is given.
 
 One writer per log. The ``.part`` is created exclusively (``O_EXCL``) and locked (``flock``)
@@ -57,7 +57,7 @@ from typing import IO, Final, NoReturn
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 
 from pico_replay import __version__
-from pico_replay.errors import LogError, OutputError, OutputExistsError
+from pico_replay.errors import LogError, LogWriteError, OutputError, OutputExistsError
 from pico_replay.log import schema
 from pico_replay.log.codec import Channel, TickPacker
 from pico_replay.log.mcap_writer import McapWriter
@@ -245,10 +245,10 @@ class LogWriter:
                 self._abort()
                 raise self._write_failed(err) from err
 
-    def _write_failed(self, err: OSError | LogError) -> OutputError:
+    def _write_failed(self, err: OSError | LogError) -> LogWriteError:
         """A failed write as one error naming the log (its ``.part`` is gone already)."""
         why = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        return OutputError(f"{self.path}: writing the log failed: {why}")
+        return LogWriteError(f"{self.path}: writing the log failed: {why}")
 
     def _abort(self) -> None:
         """Stop at once after a failed write: stop the child, close and remove the part."""
