@@ -108,10 +108,7 @@ class TimePoint:
             if "." in match["value"]:
                 raise ReplayError(f"{option} {text!r}: a tick index is a whole number")
             return cls(tick=int(match["value"]))
-        seconds = float(match["value"])
-        if not math.isfinite(seconds):
-            raise ReplayError(f"{option} {text!r}: expected a finite number of seconds")
-        return cls(seconds=seconds)
+        return cls(seconds=float(match["value"]))
 
     def text(self) -> str:
         """This point as the option value that gives it (``250t``, ``12.5``)."""

@@ -102,6 +102,8 @@ class GuardedComponent:
             raise ComponentError(f"component {self.kind}", err) from err
 
     def __getattr__(self, name: str) -> Any:
+        if name in GuardedComponent.__slots__:  # not set yet (a copy being made)
+            raise AttributeError(name)
         return getattr(self.inner, name)
 
 
