@@ -4,7 +4,16 @@ from __future__ import annotations
 
 from pico_stack.errors import PicoError
 
-__all__ = ["BagTopicError", "LogError", "OutputExistsError", "PicoError", "SimError"]
+__all__ = [
+    "BagTopicError",
+    "CrashError",
+    "LogError",
+    "LogWriteError",
+    "OutputError",
+    "OutputExistsError",
+    "PicoError",
+    "SimError",
+]
 
 
 class SimError(PicoError):
@@ -17,10 +26,30 @@ class LogError(PicoError):
     exit_code = 3
 
 
-class OutputExistsError(PicoError):
+class OutputError(PicoError):
+    """An output cannot be written: its folder is missing or read-only, it is a folder, it is
+    also an input of the command, two outputs share it, another process is writing it, or the
+    disk is full. A usage error (exit code 2): nothing was written."""
+
+
+class OutputExistsError(OutputError):
     """An output file exists and ``--force`` was not given."""
 
 
 class BagTopicError(PicoError):
     """An import's topic options do not fit the bag: a named topic is missing or of the wrong
     type, or several topics could serve one role (a usage error: exit 2)."""
+
+
+class LogWriteError(OutputError, LogError):
+    """Writing a log failed (a full disk, its writer process died); its ``.part`` is removed.
+    An :class:`OutputError` (exit code 2) and, for callers that handle a log's errors, a
+    :class:`LogError`."""
+
+    exit_code = 2
+
+
+class CrashError(PicoError):
+    """The stack under test raised while it stepped (exit code 4, never a verdict)."""
+
+    exit_code = 4

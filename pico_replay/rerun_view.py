@@ -19,7 +19,7 @@ import hashlib
 import json
 import math
 import os
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,6 +29,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
+from pico_replay.errors import OutputError
 from pico_replay.run.records import EventKind, TickRecord
 from pico_stack.frames import DebugGeometry, LaserScan, LinkCosts
 from pico_stack.geometry import Pose2, transform_points, wrap
@@ -878,6 +879,15 @@ def _blueprint(
     )
 
 
+def _sink_call(target: Path, call: Callable[[], None]) -> None:
+    """``call()``, a call of rerun's file sink, with its failure (a full disk, which rerun
+    raises as a ``RuntimeError``) as an :class:`OutputError` naming ``target``."""
+    try:
+        call()
+    except (RuntimeError, OSError) as err:
+        raise OutputError(f"{target}: writing the recording failed: {err}") from err
+
+
 def write_rrd(
     path: str | os.PathLike[str],
     *,
@@ -924,7 +934,7 @@ def write_rrd(
         list(runs), compare=compare, divergence=divergence, vector_map=vector_map
     )
     try:
-        rec.save(tmp, default_blueprint=blueprint)
+        _sink_call(target, lambda: rec.save(tmp, default_blueprint=blueprint))
         rec.send_recording_name(
             f"{application_id}: {' vs '.join(runs)}"
             + (f", {divergence.describe()}" if divergence else "")
@@ -957,10 +967,14 @@ def write_rrd(
             writer.finish()
         if differ is not None:
             differ.finish()
-        rec.flush()
+        _sink_call(target, rec.flush)
     except BaseException:
         rec.disconnect()
         tmp.unlink(missing_ok=True)
         raise
     rec.disconnect()
-    os.replace(tmp, target)
+    try:
+        os.replace(tmp, target)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"{target}: cannot write: {err.strerror or err}") from err

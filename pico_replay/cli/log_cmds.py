@@ -1,9 +1,11 @@
 """``pico record``, ``pico info`` and ``pico import``: make logs and say what is in them.
 
-Exit codes (DESIGN.md): 0 success, 2 usage error, 3 unreadable or incomplete input. ``pico
+Exit codes (DESIGN.md): 0 success, 2 usage error, 3 unreadable or incomplete input, 4 a crash
+(a component that raised, named with its tick: the run so far stays at ``<log>.part``). ``pico
 record`` interrupted by Ctrl-C finishes the log (it is complete and valid up to the last tick,
 its outcome marked interrupted) and exits 130, the shell's code for SIGINT, so scripts can tell
-a cut-short run from a finished one; a second Ctrl-C aborts at once and leaves ``<log>.part``.
+a cut-short run from a finished one; SIGTERM does the same and exits 143. A second signal aborts
+at once and leaves ``<log>.part``.
 ``pico info`` on a log without summary (a killed recording) prints what it recovered, warns on
 stderr and exits 3.
 """
@@ -11,6 +13,7 @@ stderr and exits 3.
 from __future__ import annotations
 
 import json
+import math
 import signal
 import sys
 from enum import StrEnum
@@ -21,7 +24,17 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 from rich.markup import escape
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    EXIT_SIGINT,
+    EXIT_SIGTERM,
+    check_input,
+    check_outputs,
+    err_console,
+    fail,
+    handle_errors,
+    key_values,
+    out_console,
+)
 
 if TYPE_CHECKING:
     from pico_replay.log.info import LogInfo
@@ -84,7 +97,13 @@ def record(
     from pico_replay.record import check_duration, load_scenario, prepare_run
     from pico_replay.record import record as record_run
 
-    check_output(out, force)
+    check_duration(duration)
+    check_input(scenario, "scenario")
+    if map_ is not None:
+        check_input(map_, "map")
+    check_outputs(
+        {"-o": out}, inputs=[scenario, *([map_] if map_ else [])], force=force, logs=["-o"]
+    )
     components = dict(key_values(component, "--component"))
     params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
@@ -92,14 +111,15 @@ def record(
     # Every check before the progress bar starts, so a refusal is one line on stderr.
     prepared = prepare_run(loaded, stack=stack, components=components, params=params, seed=seed)
 
-    stop_requested = False
+    stop_requested: int | None = None  # the signal that asked to stop
 
-    def on_sigint(signum: int, frame: FrameType | None) -> None:
+    def on_signal(signum: int, frame: FrameType | None) -> None:
         nonlocal stop_requested
-        if stop_requested:
+        if stop_requested is not None:
             raise KeyboardInterrupt
-        stop_requested = True
-        err_console.print("stopping after this tick (Ctrl-C again to abort)…")
+        stop_requested = signum
+        name = "Ctrl-C" if signum == signal.SIGINT else "SIGTERM"
+        err_console.print(f"{name}: stopping after this tick (again to abort)…")
 
     bar = Progress(
         TextColumn("[bold]{task.description}"),
@@ -123,7 +143,7 @@ def record(
                 state=escape(p.state or ""),
             )
 
-    previous = signal.signal(signal.SIGINT, on_sigint)
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         with bar:
             result = record_run(
@@ -137,11 +157,12 @@ def record(
                 force=force,
                 compression=Compression(compression.value),
                 progress=on_progress,
-                should_stop=lambda: stop_requested,
+                should_stop=lambda: stop_requested is not None,
                 prepared=prepared,
             )
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     o = result.outcome
     summary = (
         f"escaped={o.escaped} collisions={o.collisions} time={o.time_s:.2f} s"
@@ -153,7 +174,13 @@ def record(
         err_console.print(
             f"interrupted: {escape(str(result.path))} is finished and valid up to the last tick"
         )
-        raise typer.Exit(code=130)
+        raise typer.Exit(code=EXIT_SIGTERM if stop_requested == signal.SIGTERM else EXIT_SIGINT)
+
+
+def check_duration(duration: float | None, option: str = "--duration") -> None:
+    """Refuse a duration that is not a finite number of seconds > 0 (exit 2)."""
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise fail(f"{option} {duration}: expected a finite number of seconds > 0", 2)
 
 
 def _fmt(value: object) -> str:
@@ -165,11 +192,10 @@ def _fmt(value: object) -> str:
 
 
 def _render(log: LogInfo) -> None:
-    from rich.console import Console
     from rich.table import Table
 
     data = log.to_json()
-    out = Console(highlight=False, soft_wrap=True)
+    out = out_console()
     meta = log.summary.metadata
     out.print(f"[bold]{escape(str(data['path']))}[/]")
     out.print(f"  duration   {data['duration_s']:.3f} s, {data['ticks']} ticks")
@@ -251,6 +277,7 @@ def info(
     """Show a log's topics, run metadata, mission outcome and FSM timeline."""
     from pico_replay.log.info import log_info
 
+    check_input(log, "log")
     _refuse_bag(log)
     result = log_info(log)
     if json_:
@@ -326,7 +353,10 @@ def import_command(
     from pico_replay.log.importer import import_bag
     from pico_replay.log.writer import Compression
 
-    check_output(out, force)
+    if not bag.exists():
+        raise fail(f"{bag}: no such file or folder", 3)
+    inputs = [bag, *([map_] if map_ else [])]
+    check_outputs({"-o": out}, inputs=inputs, force=force, logs=["-o"])
     map_json: bytes | None = None
     if map_ is not None:
         from pico_stack.maps.files import read_map

@@ -11,7 +11,7 @@ import typer
 from numpy.typing import NDArray
 from rich.markup import escape
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors
+from pico_replay.cli._common import PicoCommand, check_outputs, err_console, fail, handle_errors
 from pico_replay.files import atomic_write
 from pico_stack.errors import PicoError
 from pico_stack.maps import MapFile, Scenario, VectorMap, WaypointGraph, read_any
@@ -57,7 +57,7 @@ def summary(path: Path, item: MapFile) -> str:
     )
 
 
-@app.command("list")
+@app.command("list", cls=PicoCommand)
 @handle_errors
 def list_bundled(
     json_: Annotated[bool, typer.Option("--json", help="One JSON array on stdout.")] = False,
@@ -103,7 +103,7 @@ def check_file(path: Path, stack: str | None) -> tuple[MapFile, str | None]:
     return item, None
 
 
-@app.command("check")
+@app.command("check", cls=PicoCommand)
 def check(
     files: Annotated[
         list[Path], typer.Argument(help="Map (JSON or heightmap), waypoint or scenario files.")
@@ -142,7 +142,7 @@ def _write_png(path: Path, image: NDArray[np.uint8]) -> None:
     atomic_write(path, buf.tobytes())
 
 
-@app.command("preview")
+@app.command("preview", cls=PicoCommand)
 @handle_errors
 def preview(
     files: Annotated[
@@ -173,9 +173,20 @@ def preview(
     targets = [out_dir / f"{path.stem}.png" for path, _ in items]
     if len(set(targets)) != len(targets):
         raise fail("two input files share a file stem; preview them into different folders")
-    for target in targets:
-        check_output(target, force)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise fail(f"-o {out_dir}: is not a folder", 2)
+    created = not out_dir.exists()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise fail(f"-o {out_dir}: cannot create the folder: {err.strerror or err}", 2) from None
+    try:
+        for target in targets:
+            check_outputs({"-o": target}, inputs=list(files), force=force)
+    except typer.Exit:
+        if created:
+            out_dir.rmdir()  # refused: leave nothing behind
+        raise
     for (path, item), target in zip(items, targets, strict=True):
         vector_map = item.map if isinstance(item, Scenario) else item
         if isinstance(vector_map, VectorMap):
