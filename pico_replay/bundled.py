@@ -20,6 +20,7 @@ from pico_replay.errors import PicoError
 __all__ = [
     "SCENARIO_SUFFIX",
     "BundledScenario",
+    "ScenarioNotFoundError",
     "bundled_root",
     "bundled_scenario",
     "bundled_scenarios",
@@ -28,6 +29,12 @@ __all__ = [
 
 SCENARIO_SUFFIX = ".scenario.json"
 _PACKAGE = "pico_replay.maps"
+
+
+class ScenarioNotFoundError(PicoError):
+    """A scenario argument is neither a file nor a bundled scenario (unreadable input: 3)."""
+
+    exit_code = 3
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,7 +91,9 @@ def bundled_scenario(name: str) -> Path:
         if scenario.name == name.removesuffix(SCENARIO_SUFFIX):
             return scenario.path
     names = ", ".join(s.name for s in bundled_scenarios())
-    raise PicoError(f"{name}: no such file, and no bundled scenario of that name ({names})")
+    raise ScenarioNotFoundError(
+        f"{name}: no such file, and no bundled scenario of that name ({names})"
+    )
 
 
 def resolve_scenario(argument: str | Path) -> Path:
@@ -95,5 +104,5 @@ def resolve_scenario(argument: str | Path) -> Path:
     text = str(argument)
     if text.endswith(SCENARIO_SUFFIX) and ("/" in text or "\\" in text):
         # A path that does not exist: say so, rather than look it up among the bundled names.
-        raise PicoError(f"{path}: no such file")
+        raise ScenarioNotFoundError(f"{path}: no such file")
     return bundled_scenario(text)

@@ -310,8 +310,8 @@ def add(
 
     Closed loop with the working tree's stack, into DIRECTORY, with a default tolerance file
     NAME.toml and its line in DIRECTORY/README.md."""
-    from pico_replay.cli.log_cmds import check_duration
     from pico_replay.golden.add import add_golden
+    from pico_replay.record import check_duration
 
     check_duration(duration)
     result = add_golden(

@@ -13,7 +13,6 @@ stderr and exits 3.
 from __future__ import annotations
 
 import json
-import math
 import signal
 import sys
 from enum import StrEnum
@@ -92,12 +91,14 @@ def record(
     """Simulate a scenario in closed loop with a stack and record the run to an MCAP log."""
     from rich.progress import BarColumn, Progress, TextColumn
 
+    from pico_replay.bundled import resolve_scenario
     from pico_replay.log.writer import Compression
     from pico_replay.record import Progress as RunProgress
     from pico_replay.record import check_duration, load_scenario, prepare_run
     from pico_replay.record import record as record_run
 
     check_duration(duration)
+    scenario = resolve_scenario(scenario)
     check_input(scenario, "scenario")
     if map_ is not None:
         check_input(map_, "map")
@@ -107,7 +108,6 @@ def record(
     components = dict(key_values(component, "--component"))
     params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
-    check_duration(duration)
     # Every check before the progress bar starts, so a refusal is one line on stderr.
     prepared = prepare_run(loaded, stack=stack, components=components, params=params, seed=seed)
 
@@ -175,12 +175,6 @@ def record(
             f"interrupted: {escape(str(result.path))} is finished and valid up to the last tick"
         )
         raise typer.Exit(code=EXIT_SIGTERM if stop_requested == signal.SIGTERM else EXIT_SIGINT)
-
-
-def check_duration(duration: float | None, option: str = "--duration") -> None:
-    """Refuse a duration that is not a finite number of seconds > 0 (exit 2)."""
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise fail(f"{option} {duration}: expected a finite number of seconds > 0", 2)
 
 
 def _fmt(value: object) -> str:
@@ -277,8 +271,8 @@ def info(
     """Show a log's topics, run metadata, mission outcome and FSM timeline."""
     from pico_replay.log.info import log_info
 
-    check_input(log, "log")
     _refuse_bag(log)
+    check_input(log, "log")
     result = log_info(log)
     if json_:
         sys.stdout.write(json.dumps(result.to_json(), sort_keys=False) + "\n")

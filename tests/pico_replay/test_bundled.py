@@ -77,7 +77,7 @@ def test_record_takes_a_bundled_name_from_any_folder(
     assert result.exit_code == 0, result.output
     assert (tmp_path / "run.mcap").stat().st_size > 0
     missing = runner.invoke(app, ["record", "no_such_room", "-o", "x.mcap"])
-    assert missing.exit_code == 2
+    assert missing.exit_code == 3
     assert "no bundled scenario of that name" in missing.stderr
     assert not (tmp_path / "x.mcap").exists()
 

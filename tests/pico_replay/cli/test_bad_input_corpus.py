@@ -40,7 +40,10 @@ from typer.testing import CliRunner
 from pico_replay.cli import app
 from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import LogWriter
+from tests.pico_replay.log.bag_support import MS, STRING, Kind, Messages, Msg
+from tests.pico_replay.log.bag_support import write as bag_write
 from tests.pico_replay.log.log_support import synthetic_records, write_log
+from tests.pico_stack.maps.heightmap_support import hospital_image, write_image
 
 ROOT = Path(__file__).resolve().parents[3]
 MAPS = ROOT / "maps"
@@ -556,8 +559,15 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
     shutil.copy(MAPS / "escape_basic.json", folder / "map.json")
     shutil.copy(MAPS / "escape_basic.json", folder / "escape_basic.json")
     shutil.copy(MAPS / "escape_basic.scenario.json", folder / "scenario.json")
-    shutil.copy(MAPS / "heightmaps" / "hospital2019_hosp.png", folder / "heightmap.png")
-    shutil.copy(ROOT / "tests/data/logs/mcap/rosbag2__talker.mcap", folder / "talker.mcap")
+    write_image(folder / "heightmap.png", hospital_image())
+    # A bare MCAP of a talker (std_msgs/String on /chatter): a bag, but no robot run.
+    talk = Messages(ros1=False)
+    bag_write(
+        folder / "talker.mcap",
+        Kind.mcap,
+        talk,
+        [Msg(k * 100 * MS, "/chatter", STRING, talk.string(f"hello {k}")) for k in range(1, 4)],
+    )
     long_run = json.loads(
         (MAPS / "escape_failure2020" / "min_line_length_50.scenario.json").read_text()
     )

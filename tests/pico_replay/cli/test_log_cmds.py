@@ -247,7 +247,7 @@ def test_import_bad_inputs_are_one_line_and_exit_2_or_3(tmp_path: Path) -> None:
         (tmp_path / sub).mkdir()
     truncated = truncate(_bag(tmp_path / "cut", Kind.mcap), 0.5)
     cases = [
-        ([str(tmp_path / "missing.bag")], 3, "no such file or directory"),
+        ([str(tmp_path / "missing.bag")], 3, "no such file or folder"),
         ([str(folder)], 3, "not a ROS 2 bag directory"),
         ([str(empty)], 3, "empty file"),
         ([str(legacy_v12(tmp_path / "v12.bag"))], 3, "V1.2 is not supported"),
