@@ -34,9 +34,13 @@ from pico_stack.errors import ParamError
 __all__ = [
     "ControlParams",
     "FollowWallParams",
+    "LinkCostParams",
     "MonitorParams",
     "Params",
     "PerceptionParams",
+    "PlanningParams",
+    "PotentialFieldParams",
+    "RobotParams",
     "apply_overrides",
     "get_param",
     "param_keys",
@@ -140,12 +144,105 @@ class ControlParams:
 
 
 @dataclass(frozen=True, slots=True)
+class RobotParams:
+    """The stack's copy of PICO's numbers (2020), shared by the hospital planner and the
+    potential field. ``width_m``: 0.36 m, the 2020 collision footprint's (±0.18 m,
+    emc_simulator@d25f16a ``src/main.cpp``; emc-2020 reference §3). ``max_forward_mps``,
+    ``max_sideways_mps``, ``max_backward_mps``: the per-axis speed cap of the 2020 base, 0.5 m/s
+    on each axis (§2; 0.5 m/s backwards too: the cap is on ``|vx|``). ``max_turn_radps``:
+    1.2 rad/s.
+    """
+
+    width_m: float = _bounded(0.36, gt=0.0)
+    max_forward_mps: float = _bounded(0.5, gt=0.0)
+    max_sideways_mps: float = _bounded(0.5, ge=0.0)
+    max_backward_mps: float = _bounded(0.5, ge=0.0)
+    max_turn_radps: float = _bounded(1.2, gt=0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class LinkCostParams:
+    """Live link costs of the hospital planner (group 6, 2020 wiki, Control → Links).
+
+    Each iteration, a link that meets a detected object, a closed door or an unknown corner has
+    its cost raised by an increment, so a closed door "breaks" its link "over 10-20 iterations"
+    and a single noisy sighting does not. ``mode``: ``per_iteration`` raises by ``increment_m``
+    each iteration (the 2020 code, whose breaking time depended on the loop rate: the second
+    failure of the final challenge); ``per_second`` raises by ``increment_m_per_s`` times the
+    iteration's elapsed time (the wiki's recommended fix: "adding of weight based on time instead
+    of iterations"). The two give the same costs at 20 Hz. ``broken_above_m``: a link whose cost
+    exceeds its length by this much or more is broken and never planned over. With the defaults
+    a link seen blocked at 20 Hz breaks after 14 iterations (0.70 s), inside the wiki's 10-20.
+    ``soft_reset_below_m``: a soft reset returns the links raised by less than this to their
+    length (about a quarter of a second of sightings at 20 Hz; doors and static objects stay
+    raised). ``point_clearance_m``: a detected point or unknown corner meets a link when it lies
+    within this distance of it (PICO's half width: on the link, PICO's side would touch it).
+    The wiki gives none of these numbers: all are our choice.
+    """
+
+    mode: Literal["per_iteration", "per_second"] = "per_second"
+    increment_m: float = _bounded(1.5, ge=0.0)
+    increment_m_per_s: float = _bounded(30.0, ge=0.0)
+    broken_above_m: float = _bounded(20.0, gt=0.0)
+    soft_reset_below_m: float = _bounded(5.0, ge=0.0)
+    point_clearance_m: float = _bounded(0.18, ge=0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class PlanningParams:
+    """Global planning of the hospital stack: A* over the waypoint graph with live link costs.
+
+    ``links``: how link costs rise and reset. The first step from the robot to the waypoints is
+    checked with a corridor of PICO's width (``robot.width_m``), as the wiki prescribes; no
+    number of its own.
+    """
+
+    links: LinkCostParams = field(default_factory=LinkCostParams)
+
+
+@dataclass(frozen=True, slots=True)
+class PotentialFieldParams:
+    """The local planner of the hospital stack (group 6, 2020 wiki, Local path planning).
+
+    From the wiki: ``radius_m`` 0.70 (every LRF point within it repels), ``repulsive_gain``
+    2·10⁶ (the constant of ``F = c · (d − ρ)⁻²``), ``personal_margin_m`` 0.10 (the personal
+    space is a circle of 0.10 m plus half PICO's width, ρ = 0.28 m), ``backward_factor`` 0.1
+    (backwards at most 0.1 × the maximum speed).
+
+    Our choice (the wiki gives no unit or number for them): the force is turned into a velocity
+    by dividing by ``force_per_mps``; the attraction is ``attractive_gain_per_s`` m/s per metre
+    to the target, times ``force_per_mps``, so its own scale cancels. With the wiki's ``c`` and
+    distances in metres, 10¹² force units per m/s make a wall act only inside about 0.35 m: on
+    the bundled hospital with 1000-beam scans, PICO sent at a target behind a wall stops 0.30 m
+    from it, passes the 0.8 m doors, and driving to cabinet 0's waypoint (0.3 m in front of the
+    cabinet) stops about 6 cm short of it, inside the 0.4 m square in front of the cabinet.
+    ``min_gap_m``: ``d − ρ`` is clamped to at least this, so a point inside the personal
+    space repels with a large but finite force. ``heading_gain_per_s``: turn rate per radian of
+    heading error. ``min_range_m``: returns closer than this (or than the scan's ``range_min``,
+    or beyond its ``range_max``) are not points (the 2020 no-return value is 0 ± 0.01 m).
+    """
+
+    radius_m: float = _bounded(0.70, gt=0.0)
+    repulsive_gain: float = _bounded(2.0e6, ge=0.0)
+    personal_margin_m: float = _bounded(0.10, ge=0.0)
+    backward_factor: float = _bounded(0.1, ge=0.0, le=1.0)
+    force_per_mps: float = _bounded(1.0e12, gt=0.0)
+    attractive_gain_per_s: float = _bounded(1.0, gt=0.0)
+    min_gap_m: float = _bounded(0.01, gt=0.0)
+    heading_gain_per_s: float = _bounded(2.0, gt=0.0)
+    min_range_m: float = _bounded(0.03, ge=0.0)
+
+
+@dataclass(frozen=True, slots=True)
 class Params:
     """The root of the tree. The hospital stack adds its subtrees here as further fields."""
 
     perception: PerceptionParams = field(default_factory=PerceptionParams)
     monitor: MonitorParams = field(default_factory=MonitorParams)
     control: ControlParams = field(default_factory=ControlParams)
+    robot: RobotParams = field(default_factory=RobotParams)
+    planning: PlanningParams = field(default_factory=PlanningParams)
+    potential_field: PotentialFieldParams = field(default_factory=PotentialFieldParams)
 
 
 # --------------------------------------------------------------------------------------------
