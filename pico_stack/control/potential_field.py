@@ -60,14 +60,17 @@ def personal_space_m(params: PotentialFieldParams, robot: RobotParams) -> float:
     return params.personal_margin_m + 0.5 * robot.width_m
 
 
-def scan_points(scan: LaserScan, params: PotentialFieldParams) -> tuple[FloatArray, FloatArray]:
+def scan_points(
+    scan: LaserScan, params: PotentialFieldParams, within_m: float = math.inf
+) -> tuple[FloatArray, FloatArray]:
     """The usable returns of ``scan`` as points ``x, y (K,)`` (m, robot frame): finite, at least
-    ``max(min_range_m, range_min)`` and at most ``range_max``."""
-    r = scan.ranges.astype(np.float64)
+    ``max(min_range_m, range_min)``, at most ``range_max`` and at most ``within_m``."""
+    r = scan.ranges
     lo = max(params.min_range_m, scan.range_min)
-    ok = np.isfinite(r) & (r >= lo) & (r <= scan.range_max)
-    angles = scan.angle_min + scan.angle_increment * np.flatnonzero(ok)
-    rr = r[ok]
+    hi = min(scan.range_max, within_m)
+    idx = np.flatnonzero((r >= lo) & (r <= hi))  # NaN compares false: dropped
+    angles = scan.angle_min + scan.angle_increment * idx
+    rr = r[idx].astype(np.float64)
     return rr * np.cos(angles), rr * np.sin(angles)
 
 
@@ -115,7 +118,7 @@ def potential_field(
     rad) when given."""
     tx, ty = target_in_robot
     k = params.force_per_mps
-    fx, fy = repulsive_force(*scan_points(scan, params), params, robot)
+    fx, fy = repulsive_force(*scan_points(scan, params, params.radius_m), params, robot)
     ax, ay = params.attractive_gain_per_s * tx, params.attractive_gain_per_s * ty
     pull = math.hypot(ax, ay)
     if pull > robot.max_forward_mps:  # saturate, so a far target cannot outpull the walls

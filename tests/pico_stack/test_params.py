@@ -144,3 +144,26 @@ def test_parse_override() -> None:
     assert parse_override("a.b=c=d") == ("a.b", "c=d")
     with pytest.raises(ParamError):
         parse_override("=3")
+
+
+def test_hospital_planning_and_potential_field_sections() -> None:
+    p = Params()
+    assert p.robot.width_m == 0.36  # the 2020 footprint
+    assert p.planning.links.mode == "per_second"
+    assert p.potential_field.radius_m == 0.70
+    for key in (
+        "robot.max_backward_mps",
+        "planning.links.increment_m",
+        "planning.links.increment_m_per_s",
+        "planning.links.broken_above_m",
+        "planning.links.soft_reset_below_m",
+        "potential_field.repulsive_gain",
+        "potential_field.personal_margin_m",
+    ):
+        assert key in param_keys()
+    q = apply_overrides(p, ["planning.links.mode=per_iteration", "potential_field.radius_m=0.5"])
+    assert q.planning.links.mode == "per_iteration"
+    assert q.potential_field.radius_m == 0.5
+    with pytest.raises(ParamError, match="is not a one of 'per_iteration', 'per_second'"):
+        apply_overrides(p, ["planning.links.mode=per_minute"])
+    assert params_from_dict(params_to_dict(q)) == q

@@ -17,7 +17,7 @@ from pico_stack.control.potential_field import (
     repulsive_force,
     scan_points,
 )
-from pico_stack.frames import Command, LaserScan
+from pico_stack.frames import LaserScan
 from pico_stack.geometry import Pose2, ray_segment_distances
 from pico_stack.params import Params, PotentialFieldParams, RobotParams
 
@@ -99,7 +99,7 @@ def test_no_return_values_are_not_points() -> None:
 
 def test_free_space_drives_at_the_target_within_the_caps() -> None:
     cmd = potential_field(empty_scan(), (0.3, 0.0), PF, ROBOT)
-    assert cmd == Command(pytest.approx(0.3), 0.0, 0.0)  # linear: 1 m/s per metre
+    assert (cmd.vx, cmd.vy, cmd.va) == pytest.approx((0.3, 0.0, 0.0))  # linear: 1 m/s per metre
     far = potential_field(empty_scan(), (4.0, 3.0), PF, ROBOT)
     assert far.vx == pytest.approx(0.4)  # saturated at 0.5 m/s, direction kept
     assert far.vy == pytest.approx(0.3)
@@ -114,7 +114,7 @@ def test_backwards_is_capped_at_a_tenth_of_the_maximum_speed() -> None:
     assert cmd.vx == pytest.approx(-0.05)
     assert cmd.vy == pytest.approx(0.3)  # sideways is not cut with it
     assert cap_field_velocity(-0.04, 0.0, ROBOT, 0.1) == (-0.04, 0.0)
-    assert cap_field_velocity(-3.0, 0.2, ROBOT, 0.1) == (pytest.approx(-0.05), 0.2)
+    assert cap_field_velocity(-3.0, 0.2, ROBOT, 0.1) == pytest.approx((-0.05, 0.2))
 
 
 def test_a_wall_ahead_stops_pico_outside_its_personal_space() -> None:
@@ -149,7 +149,7 @@ def test_heading_turns_to_the_target_or_to_the_given_heading() -> None:
     assert at_target.va == 0.0
     # at a cabinet: align with the cabinet's heading (robot frame), here 0.3 rad to the right
     align = potential_field(empty_scan(), (0.0, 0.0), PF, ROBOT, heading_rad=-0.3)
-    assert align == Command(0.0, 0.0, pytest.approx(-0.6))
+    assert (align.vx, align.vy, align.va) == pytest.approx((0.0, 0.0, -0.6))
     assert potential_field(
         empty_scan(), (0.0, 0.0), PF, ROBOT, heading_rad=2 * math.pi + 0.1
     ).va == (pytest.approx(0.2))

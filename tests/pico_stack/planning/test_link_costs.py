@@ -72,7 +72,7 @@ def test_points_and_unknown_corners_raise_links_within_the_clearance() -> None:
     start = planner.initial_state()
 
     def raised(obs: LinkObservations) -> list[bool]:
-        return planner.step(start, obs, MS).raised.tolist()
+        return [bool(v) for v in planner.step(start, obs, MS).raised]
 
     assert raised(near) == [True, False, False, False]
     assert raised(LinkObservations(corners_in_map=np.array([[2.1, 0.5]]))) == [
@@ -204,7 +204,7 @@ def test_link_hits_agree_with_the_reference(
     g = planner.graph
     links = [(tuple(g.positions[i].tolist()), tuple(g.positions[j].tolist())) for i, j in g.links]
     clearance = g.point_clearance_m
-    want = ref_link_hits(links, segs, pts, clearance)  # type: ignore[arg-type]
+    want = ref_link_hits(links, segs, pts, clearance)
     got = links_hit_by_segments(g, np.array(segs).reshape(-1, 2, 2)) | links_hit_by_points(
         g, np.array(pts).reshape(-1, 2)
     )
@@ -288,3 +288,16 @@ def test_per_iteration_breaks_four_times_later_at_5_hz() -> None:
     assert fast == pytest.approx(0.7)  # 14 iterations of 50 ms
     assert slow == pytest.approx(2.8)  # the same 14 iterations, 200 ms each
     assert slow - fast > 0.2  # more than one 5 Hz iteration apart: the 2020 failure
+
+
+def test_many_points_through_the_grid_agree_with_the_reference() -> None:
+    g = hospital_planner().graph
+    rng = np.random.default_rng(11)
+    # a scan's worth of points over the building and beyond it (outside the grid)
+    pts = rng.uniform([-1.0, -6.0], [8.0, 8.0], (1000, 2))
+    links = [(tuple(g.positions[i].tolist()), tuple(g.positions[j].tolist())) for i, j in g.links]
+    want = ref_link_hits(links, [], [(float(x), float(y)) for x, y in pts], g.point_clearance_m)
+    got = links_hit_by_points(g, pts)
+    assert got.tolist() == want
+    assert 0 < got.sum() < g.n_links
+    assert not links_hit_by_points(g, np.array([[np.nan, 1.0], [np.inf, 0.0]])).any()
