@@ -174,8 +174,8 @@ class LinkCostParams:
     exceeds its length by this much or more is broken and never planned over. With the defaults
     a link seen blocked at 20 Hz breaks after 14 iterations (0.70 s), inside the wiki's 10-20.
     ``soft_reset_below_m``: a soft reset returns the links raised by less than this to their
-    length (about a quarter of a second of sightings at 20 Hz; doors and static objects stay
-    raised). ``point_clearance_m``: a detected point or unknown corner meets a link when it lies
+    length (seen blocked in at most three iterations at 20 Hz, 0.15 s; doors and static objects,
+    seen for longer, stay raised). ``point_clearance_m``: a detected point or unknown corner meets a link when it lies
     within this distance of it (PICO's half width: on the link, PICO's side would touch it).
     The wiki gives none of these numbers: all are our choice.
     """
