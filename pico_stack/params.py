@@ -170,21 +170,23 @@ class LinkCostParams:
     each iteration (the 2020 code, whose breaking time depended on the loop rate: the second
     failure of the final challenge); ``per_second`` raises by ``increment_m_per_s`` times the
     iteration's elapsed time (the wiki's recommended fix: "adding of weight based on time instead
-    of iterations"). The two give the same costs at 20 Hz. ``broken_above_m``: a link whose cost
-    exceeds its length by this much or more is broken and never planned over. With the defaults
-    a link seen blocked at 20 Hz breaks after 14 iterations (0.70 s), inside the wiki's 10-20.
-    ``soft_reset_below_m``: a soft reset returns the links raised by less than this to their
-    length (seen blocked in at most three iterations at 20 Hz, 0.15 s; doors and static objects,
-    seen for longer, stay raised). ``point_clearance_m``: a detected point or unknown corner meets a link when it lies
-    within this distance of it (PICO's half width: on the link, PICO's side would touch it).
-    The wiki gives none of these numbers: all are our choice.
+    of iterations"). The two give the same costs at 20 Hz. ``broken_cost_m``: a link whose cost
+    reaches this is broken and never planned over; 100, the ``blocked_cost`` by which ``pico
+    replay --diff`` counts a link blocked, so the diff's blocked flips are the planner's. With
+    the defaults a door's 1.1 m link seen closed at 20 Hz breaks after 15 iterations (0.75 s),
+    inside the wiki's 10-20. ``soft_reset_below_m``: a soft reset returns the links raised by
+    less than this to their length (seen blocked in at most three iterations at 20 Hz, 0.15 s;
+    doors and static objects, seen for longer, stay raised). ``point_clearance_m``: a detected
+    point or unknown corner meets a link when it lies within this distance of it (PICO's half
+    width: on the link, PICO's side would touch it). The wiki gives none of these numbers: all
+    are our choice.
     """
 
     mode: Literal["per_iteration", "per_second"] = "per_second"
-    increment_m: float = _bounded(1.5, ge=0.0)
-    increment_m_per_s: float = _bounded(30.0, ge=0.0)
-    broken_above_m: float = _bounded(20.0, gt=0.0)
-    soft_reset_below_m: float = _bounded(5.0, ge=0.0)
+    increment_m: float = _bounded(7.0, ge=0.0)
+    increment_m_per_s: float = _bounded(140.0, ge=0.0)
+    broken_cost_m: float = _bounded(100.0, gt=0.0)
+    soft_reset_below_m: float = _bounded(25.0, ge=0.0)
     point_clearance_m: float = _bounded(0.18, ge=0.0)
 
 

@@ -167,9 +167,10 @@ class Planner:
         return np.asarray(state.costs - self.graph.lengths)
 
     def broken(self, state: PlannerState) -> BoolArray:
-        """``(E,)`` links that are broken: raised by ``broken_above_m`` or more (or not finite)."""
-        excess = self.excess(state)
-        return np.asarray(~np.isfinite(excess) | (excess >= self.params.links.broken_above_m))
+        """``(E,)`` links that are broken: their cost is ``broken_cost_m`` or more (or not
+        finite)."""
+        costs = state.costs
+        return np.asarray(~np.isfinite(costs) | (costs >= self.params.links.broken_cost_m))
 
     def _doors(self, observations: LinkObservations) -> list[int]:
         n = self.graph.door_segments.shape[0]

@@ -155,7 +155,7 @@ def test_hospital_planning_and_potential_field_sections() -> None:
         "robot.max_backward_mps",
         "planning.links.increment_m",
         "planning.links.increment_m_per_s",
-        "planning.links.broken_above_m",
+        "planning.links.broken_cost_m",
         "planning.links.soft_reset_below_m",
         "potential_field.repulsive_gain",
         "potential_field.personal_margin_m",

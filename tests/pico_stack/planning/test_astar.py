@@ -85,7 +85,7 @@ def test_no_path_when_the_goal_is_cut_off() -> None:
     state = planner.initial_state()
     k = planner.graph.link_of(1, 2)
     broken = np.array(state.costs)
-    broken[k] += planner.params.links.broken_above_m  # exactly at the threshold: broken
+    broken[k] = planner.params.links.broken_cost_m  # exactly at the threshold: broken
     cut = replace(state, costs=broken)
     assert planner.broken(cut)[k]
     assert planner.plan(cut, np.array([0.0, 0.0]), 0).path == ()
@@ -107,7 +107,7 @@ def test_hospital_plan_from_the_start_area_to_cabinet_0_and_3() -> None:
     assert to3.path[-1] == 3
     # door 3 seen closed until it breaks: the plan leaves room H another way or not at all
     door3 = LinkObservations(closed_doors=(3,))
-    for _ in range(14):
+    while not planner.broken(state)[planner.graph.link_of(14, 80)]:
         state = planner.step(state, door3, 50_000_000)
     rerouted = planner.plan(state, robot, 3)
     assert (80, 14) not in pairwise(rerouted.path)
@@ -238,7 +238,7 @@ def test_a_planned_path_on_hospital2020_never_crosses_a_wall(
     g = planner.graph
     robot = g.positions[near] + np.array([dx, dy])
     costs = np.array(planner.initial_state().costs)
-    costs[dented] += 25.0  # some links broken
+    costs[dented] += 100.0  # some links broken
     state = planner.plan(replace(planner.initial_state(), costs=costs), robot, goal)
     path = state.path
     assume(path)

@@ -97,7 +97,7 @@ def test_a_closed_door_breaks_its_link_in_10_to_20_iterations_at_20_hz() -> None
         state = planner.step(state, door0, 50 * MS)
         iterations += 1
         assert state.raised.sum() == 1
-    assert iterations == 14  # 20 m at 1.5 m per 50 ms iteration
+    assert iterations == 15  # from 1.1 m to 100 m at 7 m per 50 ms iteration
     assert 10 <= iterations <= 20
     assert planner.broken(state).sum() == 1
     with pytest.raises(ValueError, match="closed door 8 is not a door of the map"):
@@ -134,7 +134,9 @@ def test_raised_links_change_the_plan_once_the_detour_is_cheaper() -> None:
 
 
 def test_soft_reset_forgets_brief_sightings_and_keeps_doors() -> None:
-    planner = ladder(mode="per_iteration", increment_m=1.5, soft_reset_below_m=5.0)
+    planner = ladder(
+        mode="per_iteration", increment_m=1.5, soft_reset_below_m=5.0, broken_cost_m=20.0
+    )
     state = planner.initial_state()
     top = LinkObservations(segments_in_map=np.array([[[1.0, 0.75], [1.0, 1.25]]]))
     for _ in range(3):  # top link +4.5: below the soft-reset threshold
@@ -269,14 +271,15 @@ def _time_to_break(planner: Planner, hz: int) -> float:
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.floats(5.0, 200.0), st.floats(1.0, 60.0))
+@given(st.floats(5.0, 400.0), st.floats(2.0, 150.0))
 def test_per_second_breaks_after_the_same_time_at_5_and_20_hz(rate: float, broken: float) -> None:
     base = hospital_planner()
-    links = LinkCostParams(mode="per_second", increment_m_per_s=rate, broken_above_m=broken)
+    links = LinkCostParams(mode="per_second", increment_m_per_s=rate, broken_cost_m=broken)
     planner = Planner(base.graph, PlanningParams(links=links), base.robot)
     slow, fast = _time_to_break(planner, 5), _time_to_break(planner, 20)
     assert abs(slow - fast) <= 0.2 + 1e-9  # one iteration at 5 Hz
-    assert slow == pytest.approx(broken / rate, abs=0.2 + 1e-9)
+    length = planner.graph.lengths[planner.graph.link_of(21, 51)]
+    assert slow == pytest.approx((broken - length) / rate, abs=0.2 + 1e-9)
 
 
 def test_per_iteration_breaks_four_times_later_at_5_hz() -> None:
@@ -285,8 +288,8 @@ def test_per_iteration_breaks_four_times_later_at_5_hz() -> None:
         base.graph, PlanningParams(links=LinkCostParams(mode="per_iteration")), base.robot
     )
     slow, fast = _time_to_break(planner, 5), _time_to_break(planner, 20)
-    assert fast == pytest.approx(0.7)  # 14 iterations of 50 ms
-    assert slow == pytest.approx(2.8)  # the same 14 iterations, 200 ms each
+    assert fast == pytest.approx(0.75)  # 15 iterations of 50 ms
+    assert slow == pytest.approx(3.0)  # the same 15 iterations, 200 ms each
     assert slow - fast > 0.2  # more than one 5 Hz iteration apart: the 2020 failure
 
 
