@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pico_stack.errors import PicoError
 
-__all__ = ["LogError", "OutputExistsError", "PicoError", "SimError"]
+__all__ = ["IncompleteLogError", "LogError", "OutputExistsError", "PicoError", "SimError"]
 
 
 class SimError(PicoError):
@@ -13,6 +13,14 @@ class SimError(PicoError):
 
 class LogError(PicoError):
     """A log is unreadable, truncated, or misses a required topic or attachment."""
+
+    exit_code = 3
+
+
+class IncompleteLogError(LogError):
+    """A log holds less than its whole run: cut short, a killed recording's ``.part``, a summary
+    that fails its checks, a missing tick, or a log written from such a log. The message is one
+    line, ``LOG: incomplete: <reason>``; commands go on only with ``--allow-incomplete``."""
 
     exit_code = 3
 

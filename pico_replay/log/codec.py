@@ -49,6 +49,7 @@ __all__ = [
     "encode_record",
     "ns_from_stamp",
     "stamp_from_ns",
+    "undecodable_topic",
     "yaw_from_quaternion",
 ]
 
@@ -324,6 +325,32 @@ def decode_group(messages: Sequence[tuple[str, bytes | memoryview]]) -> TickReco
         ground_truth=ground_truth,
         events=tuple(events),
     )
+
+
+def undecodable_topic(messages: Sequence[tuple[str, bytes | memoryview]]) -> str | None:
+    """The topic of the first message of a tick group that does not decode on its own (for the
+    error of a group that :func:`decode_group` could not decode); ``None`` if each one does."""
+    decoders: dict[str, Callable[[bytes | memoryview], object]] = {
+        schema.TICK: _decode_tick,
+        schema.LASER: _decode_ranges,
+        schema.CMD_VEL: _decode_twist,
+        schema.SPEAK: lambda data: _deserialize(data, "std_msgs/msg/String"),
+        schema.POSE: _decode_pose_with_covariance,
+        schema.FSM: decode_fsm,
+        schema.LINKS: lambda data: _deserialize(data, "pico_msgs/msg/LinkCosts"),
+        schema.DEBUG: _decode_debug,
+        schema.GROUND_TRUTH: _decode_pose_stamped_xy,
+        schema.EVENTS: decode_event,
+    }
+    for topic, data in messages:
+        decode = decoders.get(topic)
+        if decode is None:
+            continue
+        try:
+            decode(data)
+        except Exception:  # any failure names the topic; the caller has the error itself
+            return topic
+    return None
 
 
 # -- fixed-layout decoders ------------------------------------------------------------------------

@@ -31,6 +31,7 @@ from pico_replay.run.records import EventKind, Outcome, SimEvent
 __all__ = [
     "OUTCOME_RECORD",
     "RUN_RECORD",
+    "SOURCE_INCOMPLETE",
     "Mission",
     "RunMetadata",
     "Source",
@@ -42,6 +43,9 @@ __all__ = [
 
 RUN_RECORD: Final = "pico_run"
 OUTCOME_RECORD: Final = "pico_outcome"
+#: The ``pico_run`` field of a log written from an incomplete log: why that log was incomplete.
+#: A log with it is incomplete too (:class:`~pico_replay.log.reader.LogReader`).
+SOURCE_INCOMPLETE: Final = "source_incomplete"
 
 
 class Source(StrEnum):

@@ -1,46 +1,69 @@
-"""Read pico logs: summary, metadata, attachments and the ticks, streaming.
+"""Read pico logs: summary, metadata, attachments and the ticks, streaming; and know whether
+what was read is the whole log.
 
 An intact log is read through its MCAP summary and chunk index (``mcap.reader.SeekingReader``);
-time ranges select chunks through the index (``starting_at`` / ``ending_before``). A tick is the
-group of messages sharing one ``sequence`` (see :mod:`pico_replay.log.writer`); the writer cuts
-chunks between ticks in time order, so when the index shows chunks that do not overlap in time the
-file order *is* the log-time order and messages are read in it (no merge heap); otherwise
-``log_time_order=True`` merges them. Memory is bounded by one chunk, independent of log length.
+time ranges select chunks through the index. A tick is the group of messages sharing one
+``sequence`` (see :mod:`pico_replay.log.writer`); the writer cuts chunks between ticks in time
+order, so when the index shows chunks that do not overlap in time the file order *is* the
+log-time order and messages are read in it (no merge heap); otherwise ``log_time_order=True``
+merges them. Memory is bounded by one chunk, independent of log length.
 
-A log without a usable summary (a recording that was killed, a file cut short) is read front to
-back (``mcap.stream_reader.StreamReader``, the record walk that ``NonSeekingReader`` with
-``log_time_order=False`` does), which gives back every complete chunk; such a reader is flagged
-``incomplete`` and says why. Corrupt input of any kind (mcap errors, ``struct.error`` from short
-reads, zstd/lz4 errors) becomes one :class:`LogError` line naming the file and the problem.
+Completeness (:attr:`LogReader.incomplete_reason`) is known in two steps. On open, from the file's
+structure (:mod:`pico_replay.log.integrity`): a footer and closing magic, a summary that passes
+its CRC (``summary_crc``) and whose statistics agree with its indexes; a log that fails any of
+these (a killed recording's ``.part``, a file cut short, a damaged summary) is read by walking its
+records front to back up to the first one that is cut or unreadable, which gives back every
+complete chunk. A log written from an incomplete one says so in its metadata
+(``source_incomplete``) and is incomplete too. While reading, from the data: tick indices
+must be contiguous (a missing tick is a gap, not a shorter run), and a whole pass must see as many
+messages as the statistics count. An incomplete log raises :class:`IncompleteLogError` (exit code
+3) where it is found, unless the reader was opened with ``allow_incomplete=True``; then the reason
+is kept for the outputs to report. Corrupt input of any kind (mcap errors, ``struct.error`` from
+short reads, zstd/lz4 errors, undecodable messages) becomes one :class:`LogError` line naming the
+file and the problem.
 """
 
 from __future__ import annotations
 
-import contextlib
 import itertools
-import struct
-import zlib
-from collections.abc import Callable, Iterable, Iterator, Mapping
+import os
+from collections.abc import Callable, Generator, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType, TracebackType
-from typing import IO, Any, Final, NamedTuple
+from typing import IO, Any, Final
 
-import lz4.frame  # type: ignore[import-untyped]
-import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
-from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Chunk, Metadata
 from mcap.summary import Summary
 
-from pico_replay.errors import LogError
+from pico_replay.errors import IncompleteLogError, LogError
 from pico_replay.log import schema
-from pico_replay.log.codec import decode_event, decode_fsm, decode_group
+from pico_replay.log.codec import decode_event, decode_fsm, decode_group, undecodable_topic
+from pico_replay.log.integrity import (
+    MAGIC,
+    MESSAGE_HEAD,
+    OP_ATTACHMENT,
+    OP_CHUNK,
+    OP_MESSAGE,
+    READ_ERRORS,
+    RECORD_HEAD,
+    Raw,
+    Walk,
+    decompress,
+    describe,
+    read_attachment,
+    read_tail,
+    record_name,
+    statistics_problem,
+    summary_problem,
+)
 from pico_replay.log.metadata import (
     OUTCOME_RECORD,
     RUN_RECORD,
+    SOURCE_INCOMPLETE,
     RunMetadata,
     outcome_from_record,
 )
@@ -49,33 +72,14 @@ from pico_replay.run.records import Outcome, SimEvent, TickRecord
 __all__ = [
     "AttachmentInfo",
     "FsmRun",
+    "IncompleteLogError",
     "LogReader",
     "LogSummary",
     "Timeline",
     "TopicInfo",
 ]
 
-_MAGIC: Final = b"\x89MCAP0\r\n"
-
-#: Everything reading a damaged file can raise, from mcap itself and from what it calls.
-_READ_ERRORS: Final = (
-    McapError,
-    struct.error,
-    zstandard.ZstdError,
-    EOFError,
-    ValueError,
-    KeyError,
-    IndexError,
-    RuntimeError,  # lz4.frame raises RuntimeError on corrupt frames
-    UnicodeDecodeError,
-    MemoryError,
-    OSError,  # seeking before the start of a file shorter than a footer
-)
-
-
-def _describe(err: BaseException) -> str:
-    text = str(err).strip().splitlines()[0] if str(err).strip() else ""
-    return f"{type(err).__name__}: {text}" if text else type(err).__name__
+_NO_TICK: Final = -1
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,7 +103,9 @@ class LogSummary:
     """What a log holds, without reading its messages.
 
     ``start_ns`` / ``end_ns`` are the first and last tick times (``None`` without ticks).
-    ``incomplete`` is true for a log read without summary; ``problem`` then says why.
+    ``incomplete`` is true for a log known on open to be incomplete (no usable summary, or made
+    from an incomplete log); ``problem`` then says why. A gap found later, while reading ticks,
+    is in :attr:`LogReader.incomplete_reason`.
     """
 
     path: Path
@@ -155,51 +161,10 @@ class Timeline:
     events: tuple[SimEvent, ...]
 
 
-class _Scan:
-    """The result of walking a file without summary: everything up to the first bad record."""
-
-    def __init__(self) -> None:
-        self.header: Header | None = None
-        self.schemas: dict[int, Schema] = {}
-        self.channels: dict[int, Channel] = {}
-        self.counts: dict[int, int] = {}
-        self.metadata: list[Metadata] = []
-        self.attachments: list[Attachment] = []
-        self.start_ns: int | None = None
-        self.end_ns: int | None = None
-        self.chunk_count = 0
-        self.problem: str | None = None
-
-
-class _Raw(NamedTuple):
-    """One message as stored: topic, log time, sequence and CDR bytes."""
-
-    topic: str
-    log_time: int
-    sequence: int
-    data: bytes | memoryview
-
-
 def _chunks_in_time_order(summary: Summary) -> bool:
     """True if, in file order, every chunk ends before (or when) the next one starts."""
     indexes = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
     return all(a.message_end_time <= b.message_start_time for a, b in itertools.pairwise(indexes))
-
-
-_MESSAGE_HEAD: Final = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish
-_RECORD_HEAD: Final = struct.Struct("<BQ")
-_OP_MESSAGE: Final = 0x05
-
-
-def _decompress(chunk: Chunk) -> bytes:
-    if chunk.compression == "zstd":
-        data: bytes = zstandard.decompress(chunk.data, chunk.uncompressed_size)
-        return data
-    if chunk.compression == "lz4":
-        return bytes(lz4.frame.decompress(chunk.data))
-    if chunk.compression:
-        raise McapError(f"unsupported chunk compression {chunk.compression!r}")
-    return bytes(chunk.data)
 
 
 def _chunked_messages(
@@ -208,13 +173,15 @@ def _chunked_messages(
     wanted: frozenset[str] | None,
     start_ns: int | None,
     end_ns: int | None,
-) -> Iterator[_Raw]:
-    """Walk the chunks in file order (= log-time order, checked by the caller) through the index.
+) -> Generator[Raw, None, int]:
+    """Walk the chunks in file order (= log-time order, checked by the caller) through the index;
+    returns how many messages of ``wanted`` it saw (to check against the statistics).
 
     Records inside a chunk are framed as opcode (u8), length (u64), body (MCAP spec, "Records");
     a Message body is channel id (u16), sequence (u32), log time, publish time (u64), data.
     """
     topics = {cid: ch.topic for cid, ch in summary.channels.items()}
+    seen = 0
     for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
         if start_ns is not None and index.message_end_time < start_ns:
             continue
@@ -224,59 +191,44 @@ def _chunked_messages(
             topics.get(cid) in wanted for cid in index.message_index_offsets
         ):
             continue
-        stream.seek(index.chunk_start_offset + 1 + 8)
-        chunk = Chunk.read(ReadDataStream(stream))
-        data = _decompress(chunk)
-        if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
-            raise McapError(f"chunk at byte {index.chunk_start_offset} fails its CRC check")
+        stream.seek(index.chunk_start_offset)
+        opcode, _ = RECORD_HEAD.unpack(stream.read(RECORD_HEAD.size))
+        if opcode != OP_CHUNK:
+            raise McapError(f"the chunk index points to a {record_name(opcode)} record")
+        data = decompress(Chunk.read(ReadDataStream(stream)))
         view = memoryview(data)
         offset, size = 0, len(data)
         while offset < size:
-            opcode, length = _RECORD_HEAD.unpack_from(data, offset)
-            body = offset + _RECORD_HEAD.size
-            if opcode == _OP_MESSAGE:
-                _, _, channel_id, sequence, log_time, _ = _MESSAGE_HEAD.unpack_from(data, offset)
+            opcode, length = RECORD_HEAD.unpack_from(data, offset)
+            body = offset + RECORD_HEAD.size
+            if opcode == OP_MESSAGE:
+                _, _, channel_id, sequence, log_time, _ = MESSAGE_HEAD.unpack_from(data, offset)
                 topic = topics[channel_id]
                 if (
                     (wanted is None or topic in wanted)
                     and (start_ns is None or log_time >= start_ns)
                     and (end_ns is None or log_time < end_ns)
                 ):
-                    yield _Raw(topic, log_time, sequence, view[body + 22 : body + length])
+                    seen += 1
+                    yield Raw(topic, log_time, sequence, view[body + 22 : body + length])
             offset = body + length
-
-
-def _walked_messages(
-    stream: IO[bytes], wanted: frozenset[str] | None, start_ns: int | None, end_ns: int | None
-) -> Iterator[_Raw]:
-    """File order through every record, stopping quietly where :meth:`LogReader._walk` stopped."""
-    channels: dict[int, Channel] = {}
-    with contextlib.suppress(*_READ_ERRORS):
-        for record in StreamReader(stream, emit_chunks=False).records:
-            if isinstance(record, Channel):
-                channels[record.id] = record
-            elif isinstance(record, Message):
-                topic = channels[record.channel_id].topic
-                if wanted is not None and topic not in wanted:
-                    continue
-                if start_ns is not None and record.log_time < start_ns:
-                    continue
-                if end_ns is not None and record.log_time >= end_ns:
-                    continue
-                yield _Raw(topic, record.log_time, record.sequence, record.data)
-            elif isinstance(record, Footer):
-                break
+        if offset != size:
+            raise McapError("the last record of a chunk runs past its end")
+    return seen
 
 
 class LogReader:
     """Reads a pico log (or any ``ros2`` MCAP, for its summary). Use as a context manager or call
     :meth:`close`.
 
-    Raises :class:`LogError` for a missing, empty, non-MCAP or unrecoverable file.
+    Raises :class:`LogError` for a missing, empty, non-MCAP or unrecoverable file, and
+    :class:`IncompleteLogError` for an incomplete one unless ``allow_incomplete`` (see the module
+    docstring); :attr:`incomplete_reason` then says what is missing.
     """
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, *, allow_incomplete: bool = False) -> None:
         self.path = Path(path)
+        self.allow_incomplete = allow_incomplete
         if not self.path.is_file():
             what = "is a directory, not a log file" if self.path.is_dir() else "no such file"
             raise LogError(f"{self.path}: {what}")
@@ -284,6 +236,8 @@ class LogReader:
             self._file: IO[bytes] = open(self.path, "rb")  # noqa: SIM115 (closed in close())
         except OSError as err:
             raise LogError(f"{self.path}: cannot open: {err.strerror}") from err
+        self._reason: str | None = None
+        self._last_tick = _NO_TICK
         try:
             self._open()
         except BaseException:
@@ -291,103 +245,108 @@ class LogReader:
             raise
 
     def _error(self, what: str, err: BaseException | None = None) -> LogError:
-        detail = f" ({_describe(err)})" if err is not None else ""
+        detail = f" ({describe(err)})" if err is not None else ""
         return LogError(f"{self.path}: {what}{detail}")
 
+    def _incomplete(self, reason: str) -> None:
+        """Note that the log is incomplete; raise unless incomplete logs are allowed."""
+        if self._reason is None:
+            self._reason = reason
+        if not self.allow_incomplete:
+            raise IncompleteLogError(f"{self.path}: incomplete: {reason}")
+
     def _open(self) -> None:
-        head = self._file.read(len(_MAGIC))
+        head = self._file.read(len(MAGIC))
         if not head:
             raise self._error("empty file, not an MCAP log")
-        if head != _MAGIC:
+        if head != MAGIC:
             raise self._error("not an MCAP file (bad magic)")
+        size = os.fstat(self._file.fileno()).st_size
         self._mcap: SeekingReader | None = None
         self._mcap_summary: Summary | None = None
-        self._scan: _Scan | None = None
+        self._walk: Walk | None = None
         problem: str | None = None
-        try:
-            self._file.seek(0)
-            reader = SeekingReader(self._file)
-            summary = reader.get_summary()
-            if summary is None:
-                problem = "has no summary section"
-            else:
-                self._mcap, self._mcap_summary = reader, summary
-                self._file.seek(0)
-                self._header = reader.get_header()
-        except _READ_ERRORS as err:
-            problem = f"is truncated or its summary is damaged ({_describe(err)})"
+        tail = read_tail(self._file, size)
+        if tail is not None and tail.summary_start:
+            problem = summary_problem(self._file, tail)
+            if problem is None:
+                try:
+                    self._file.seek(0)
+                    reader = SeekingReader(self._file)
+                    summary = reader.get_summary()
+                    self._file.seek(0)
+                    self._header = reader.get_header()
+                except READ_ERRORS as err:
+                    problem = f"its summary section is unreadable ({describe(err)})"
+                else:
+                    assert summary is not None
+                    problem = statistics_problem(summary, tail.summary_start)
+                    if problem is None:
+                        self._mcap, self._mcap_summary = reader, summary
         if self._mcap is None:
-            self._scan = self._walk(problem or "has no summary section")
-            if self._scan.header is None:
-                raise self._error(f"{self._scan.problem}; nothing recoverable")
-            self._header = self._scan.header
-        self._summary = self._build_summary()
+            walk = Walk.scan(self._file, size)
+            if walk.header is None:
+                why = problem or walk.problem or "has no header record"
+                raise self._error(f"{why}; nothing recoverable")
+            self._walk, self._header = walk, walk.header
+            if walk.problem is not None:
+                problem = f"{problem}; {walk.problem}" if problem else walk.problem
+        self._summary = self._build_summary(problem)
+        if problem is not None:
+            self._incomplete(problem)
+        meta = self._summary.metadata
+        if meta is not None and SOURCE_INCOMPLETE in meta.extra:
+            self._incomplete(f"made from an incomplete log ({meta.extra[SOURCE_INCOMPLETE]})")
 
     # -- reading records ------------------------------------------------------------------------
 
-    def _walk(self, problem: str) -> _Scan:
-        """Walk the file front to back, recording everything up to the first bad record."""
-        scan = _Scan()
-        scan.problem = problem
-        self._file.seek(0)
-        try:
-            for record in StreamReader(self._file, emit_chunks=False).records:
-                if isinstance(record, Header):
-                    scan.header = record
-                elif isinstance(record, Schema):
-                    scan.schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    scan.channels[record.id] = record
-                elif isinstance(record, Message):
-                    scan.counts[record.channel_id] = scan.counts.get(record.channel_id, 0) + 1
-                    if scan.start_ns is None:
-                        scan.start_ns = record.log_time
-                    scan.end_ns = record.log_time
-                elif isinstance(record, Metadata):
-                    scan.metadata.append(record)
-                elif isinstance(record, Attachment):
-                    scan.attachments.append(record)
-                elif isinstance(record, Footer):
-                    break
-        except _READ_ERRORS as err:
-            scan.problem = f"{problem}; stopped at byte {self._tell()} ({_describe(err)})"
-        return scan
-
-    def _tell(self) -> int:
-        try:
-            return self._file.tell()
-        except (OSError, ValueError):
-            return -1
-
     def _raw_messages(
         self, topics: Iterable[str] | None, start_ns: int | None, end_ns: int | None
-    ) -> Iterator[_Raw]:
+    ) -> Iterator[Raw]:
         """The messages with ``start_ns <= log_time < end_ns``, in log-time order."""
         wanted = None if topics is None else frozenset(topics)
         # A handle of its own, so that iterations and other calls do not move each other's place.
         with open(self.path, "rb") as stream:
-            if self._mcap_summary is None:
-                yield from _walked_messages(stream, wanted, start_ns, end_ns)
+            if self._walk is not None:
+                yield from self._walk.messages(stream, wanted, start_ns, end_ns)
                 return
+            summary = self._mcap_summary
+            assert summary is not None
             try:
-                if _chunks_in_time_order(self._mcap_summary):
-                    yield from _chunked_messages(
-                        stream, self._mcap_summary, wanted, start_ns, end_ns
-                    )
+                if _chunks_in_time_order(summary):
+                    seen = yield from _chunked_messages(stream, summary, wanted, start_ns, end_ns)
                 else:
-                    for _, channel, message in SeekingReader(stream).iter_messages(
+                    seen = 0
+                    for _, channel, message in SeekingReader(
+                        stream, validate_crcs=True
+                    ).iter_messages(
                         topics=None if wanted is None else sorted(wanted),
                         log_time_order=True,
                         starting_at=start_ns,
                         ending_before=end_ns,
                     ):
-                        yield _Raw(channel.topic, message.log_time, message.sequence, message.data)
-            except _READ_ERRORS as err:
+                        seen += 1
+                        yield Raw(channel.topic, message.log_time, message.sequence, message.data)
+            except READ_ERRORS as err:
                 raise self._error(f"corrupt data near byte {stream.tell()}", err) from err
+            if start_ns is None and end_ns is None:
+                self._check_count(summary, wanted, seen)
+
+    def _check_count(self, summary: Summary, wanted: frozenset[str] | None, seen: int) -> None:
+        """After a whole pass: as many messages as the statistics count (of the wanted topics)."""
+        stats = summary.statistics
+        assert stats is not None
+        expected = sum(
+            count
+            for channel_id, count in stats.channel_message_counts.items()
+            if wanted is None or summary.channels[channel_id].topic in wanted
+        )
+        if seen != expected:
+            self._incomplete(f"holds {seen} messages where its statistics count {expected}")
 
     # -- summary --------------------------------------------------------------------------------
 
-    def _build_summary(self) -> LogSummary:
+    def _build_summary(self, problem: str | None) -> LogSummary:
         topics: dict[str, TopicInfo] = {}
         metadata_records: list[Metadata]
         if self._mcap is not None:
@@ -406,20 +365,18 @@ class LogReader:
             )
             try:
                 metadata_records = list(self._mcap.iter_metadata())
-            except _READ_ERRORS as err:
+            except READ_ERRORS as err:
                 raise self._error("cannot read its metadata records", err) from err
-            incomplete, problem = False, None
         else:
-            scan = self._scan
-            assert scan is not None
-            counts, schemas, channels = scan.counts, scan.schemas, scan.channels
-            start, end = scan.start_ns, scan.end_ns
-            chunk_count, compression = 0, ()
+            walk = self._walk
+            assert walk is not None
+            counts, schemas, channels = walk.counts, walk.schemas, walk.channels
+            start, end = walk.start_ns, walk.end_ns
+            chunk_count, compression = walk.chunk_count, ()
             attachments = tuple(
-                AttachmentInfo(a.name, a.media_type, len(a.data)) for a in scan.attachments
+                AttachmentInfo(a.name, a.media_type, len(a.data)) for a in walk.attachments
             )
-            metadata_records = scan.metadata
-            incomplete, problem = True, scan.problem
+            metadata_records = walk.metadata
         for channel_id, channel in sorted(channels.items()):
             schema_record = schemas.get(channel.schema_id)
             msgtype = schema_record.name if schema_record is not None else ""
@@ -450,18 +407,27 @@ class LogReader:
             outcome=outcome,
             interrupted=interrupted,
             attachments=attachments,
-            incomplete=incomplete,
+            incomplete=problem is not None,
             problem=problem,
         )
 
     # -- public API -----------------------------------------------------------------------------
 
     @property
+    def incomplete_reason(self) -> str | None:
+        """Why the log is incomplete, as found so far (on open, or by reading a gap); ``None``
+        while nothing is known to be missing. Only set when ``allow_incomplete`` (otherwise the
+        reader raised :class:`IncompleteLogError` instead)."""
+        return self._reason
+
+    @property
     def incomplete(self) -> bool:
-        """True if the log has no summary (cut short) and was read up to its last whole chunk."""
-        return self._summary.incomplete
+        """True if the log is known to be incomplete (see :attr:`incomplete_reason`)."""
+        return self._reason is not None
 
     def summary(self) -> LogSummary:
+        """What the log holds, as its summary (or walk) says; ``incomplete``/``problem`` there
+        are what was known on open."""
         return self._summary
 
     def metadata(self) -> RunMetadata:
@@ -471,14 +437,22 @@ class LogReader:
         return self._summary.metadata
 
     def attachments(self) -> dict[str, bytes]:
-        """All attachments, name -> bytes."""
-        if self._scan is not None:
-            return {a.name: bytes(a.data) for a in self._scan.attachments}
-        assert self._mcap is not None
+        """All attachments, name -> bytes (each checked against its CRC)."""
+        if self._walk is not None:
+            return {a.name: bytes(a.data) for a in self._walk.attachments}
+        assert self._mcap_summary is not None
+        found: dict[str, bytes] = {}
         try:
-            return {a.name: bytes(a.data) for a in self._mcap.iter_attachments()}
-        except _READ_ERRORS as err:
+            for index in self._mcap_summary.attachment_indexes:
+                self._file.seek(index.offset)
+                opcode, length = RECORD_HEAD.unpack(self._file.read(RECORD_HEAD.size))
+                if opcode != OP_ATTACHMENT:
+                    raise McapError(f"its attachment index points to a {record_name(opcode)}")
+                attachment = read_attachment(self._file.read(length))
+                found[attachment.name] = bytes(attachment.data)
+        except READ_ERRORS as err:
             raise self._error("cannot read its attachments", err) from err
+        return found
 
     def attachment(self, name: str) -> bytes:
         """One attachment's bytes; raises :class:`LogError` naming it if it is missing."""
@@ -489,8 +463,16 @@ class LogReader:
         return found[name]
 
     def require(self, topics: Iterable[str] = (), attachments: Iterable[str] = ()) -> None:
-        """Raise :class:`LogError` naming the first required topic or attachment that is missing."""
+        """Raise :class:`LogError` naming the first required topic or attachment that is missing.
+
+        A pico log (with ``pico_run`` metadata) without ticks is said to have none."""
         for topic in topics:
+            if (
+                topic == schema.TICK
+                and self._summary.tick_count == 0
+                and self._summary.metadata is not None
+            ):
+                raise self._error("has no ticks (the run ended before its first tick)")
             if topic not in self._summary.topics:
                 have = ", ".join(sorted(self._summary.topics)) or "none"
                 raise self._error(f"has no topic {topic} (topics: {have})")
@@ -501,19 +483,35 @@ class LogReader:
                 raise self._error(f"has no attachment {name!r} (attachments: {have})")
 
     def _check_types(self) -> None:
-        if not (self.incomplete and not self._summary.topics):
-            # (a log cut before its first chunk has no ticks, which is not a type error)
+        if not (self.incomplete and self._summary.tick_count == 0):
+            # (an incomplete log cut before its first chunk has no ticks: it is incomplete, and
+            # that has been said already)
             self.require(topics=[schema.TICK])
         for topic, info in self._summary.topics.items():
             expected = schema.TOPIC_TYPES.get(topic)
             if expected is not None and info.msgtype != expected:
                 raise self._error(f"topic {topic} has type {info.msgtype!r}, expected {expected!r}")
 
+    def _next_tick(self, index: int, t_ns: int) -> None:
+        """Tick indices must be contiguous: a jump is a tick that is missing from the log."""
+        last = self._last_tick
+        if last != _NO_TICK and index != last + 1:
+            if index <= last:
+                raise self._error(f"tick {index} at log time {t_ns} ns comes after tick {last}")
+            missing = f"tick {last + 1}" if index == last + 2 else f"ticks {last + 1}-{index - 1}"
+            self._incomplete(
+                f"{missing} missing (tick {index} at log time {t_ns} ns follows tick {last})"
+            )
+        self._last_tick = index
+
     def ticks(self, start_ns: int | None = None, end_ns: int | None = None) -> Iterator[TickRecord]:
-        """The ticks with ``start_ns <= t_ns < end_ns``, in order, one at a time."""
+        """The ticks with ``start_ns <= t_ns < end_ns``, in order, one at a time.
+
+        Raises :class:`IncompleteLogError` at a gap in the tick indices (unless allowed)."""
         self._check_types()
+        self._last_tick = _NO_TICK
         group: list[tuple[str, bytes | memoryview]] = []
-        key: tuple[int, int] | None = None
+        key: tuple[int, int] = (0, 0)
         for raw in self._raw_messages(None, start_ns, end_ns):
             message_key = (raw.log_time, raw.sequence)
             if message_key != key and group:
@@ -524,39 +522,51 @@ class LogReader:
         if group:
             yield self._decode(group, key)
 
-    def _decode(self, group: list[tuple[str, bytes | memoryview]], key: Any) -> TickRecord:
+    def _decode(
+        self, group: list[tuple[str, bytes | memoryview]], key: tuple[int, int]
+    ) -> TickRecord:
         try:
-            return decode_group(group)
+            record = decode_group(group)
         except LogError as err:
-            raise self._error(f"tick at {key[0]} ns: {err}") from err
-        except _READ_ERRORS as err:
-            raise self._error(f"undecodable message in tick at {key[0]} ns", err) from err
-
-    def _decode_topic(
-        self, topic: str, decode: Callable[[bytes | memoryview], Any]
-    ) -> Iterator[tuple[int, Any]]:
-        for raw in self._raw_messages([topic], None, None):
-            try:
-                yield raw.log_time, decode(raw.data)
-            except _READ_ERRORS as err:
-                raise self._error(f"undecodable {topic} message", err) from err
+            raise self._error(f"tick at log time {key[0]} ns: {err}") from err
+        except Exception as err:  # data from a file: whatever a decoder raises on bad bytes
+            topic = undecodable_topic(group) or "message group"
+            raise self._error(f"undecodable {topic} message at log time {key[0]} ns", err) from err
+        self._next_tick(record.tick.index, key[0])
+        return record
 
     def timeline(self) -> Timeline:
-        """FSM runs (``to_ns`` of the last one is the last tick) and simulator events."""
+        """FSM runs (``to_ns`` of the last one is the last tick) and simulator events, in one
+        pass that also checks that the tick indices are contiguous (as :meth:`ticks` does)."""
         runs: list[FsmRun] = []
         events: list[SimEvent] = []
-        if schema.FSM in self._summary.topics:
-            current: tuple[str, str, int] | None = None
-            for t_ns, fsm in self._decode_topic(schema.FSM, decode_fsm):
-                if current is None or (fsm.machine, fsm.state) != current[:2]:
-                    if current is not None:
-                        runs.append(FsmRun(current[0], current[1], current[2], t_ns))
-                    current = (fsm.machine, fsm.state, t_ns)
-            if current is not None:
-                end = self._summary.end_ns if self._summary.end_ns is not None else current[2]
-                runs.append(FsmRun(current[0], current[1], current[2], max(end, current[2])))
-        if schema.EVENTS in self._summary.topics:
-            events = [event for _, event in self._decode_topic(schema.EVENTS, decode_event)]
+        current: tuple[str, str, int] | None = None
+        wanted = [schema.TICK, schema.FSM, schema.EVENTS]
+        decoders: dict[str, Callable[[bytes | memoryview], Any]] = {
+            schema.FSM: decode_fsm,
+            schema.EVENTS: decode_event,
+        }
+        self._last_tick = _NO_TICK
+        for raw in self._raw_messages([t for t in wanted if t in self._summary.topics], None, None):
+            if raw.topic == schema.TICK:
+                self._next_tick(raw.sequence, raw.log_time)
+                continue
+            try:
+                value = decoders[raw.topic](raw.data)
+            except Exception as err:  # data from a file: whatever a decoder raises on bad bytes
+                raise self._error(
+                    f"undecodable {raw.topic} message at log time {raw.log_time} ns", err
+                ) from err
+            if raw.topic == schema.EVENTS:
+                events.append(value)
+                continue
+            if current is None or (value.machine, value.state) != current[:2]:
+                if current is not None:
+                    runs.append(FsmRun(current[0], current[1], current[2], raw.log_time))
+                current = (value.machine, value.state, raw.log_time)
+        if current is not None:
+            end = self._summary.end_ns if self._summary.end_ns is not None else current[2]
+            runs.append(FsmRun(current[0], current[1], current[2], max(end, current[2])))
         return Timeline(tuple(runs), tuple(events))
 
     def close(self) -> None:

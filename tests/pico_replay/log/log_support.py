@@ -182,5 +182,5 @@ def runs(draw: st.DrawFn) -> list[TickRecord]:
     t = start
     for i, step in enumerate(steps):
         t += step
-        out.append(draw(tick_records(index=i * 3, t_ns=t)))
+        out.append(draw(tick_records(index=i, t_ns=t)))  # indices are contiguous
     return out

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from pico_replay.errors import LogError
+from pico_replay.errors import IncompleteLogError, LogError
 from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import part_path
 from tests.pico_replay.log.log_support import synthetic_records, write_log
@@ -64,8 +64,13 @@ def test_truncated_logs_recover_every_complete_chunk(
     data = source.read_bytes()
     path = tmp_path / "cut.mcap"
     path.write_bytes(data[: int(len(data) * fraction)])
-    with LogReader(path) as reader:
+    with pytest.raises(IncompleteLogError) as info:
+        LogReader(path)
+    assert f"{path}: incomplete: truncated after byte " in _one_line(info.value, path)
+    with LogReader(path, allow_incomplete=True) as reader:
         assert reader.incomplete
+        assert reader.incomplete_reason is not None
+        assert f"of {len(data[: int(len(data) * fraction)])}, in a " in reader.incomplete_reason
         summary = reader.summary()
         assert summary.problem is not None
         assert "\n" not in summary.problem
@@ -89,12 +94,16 @@ def test_every_cut_point_is_an_error_line_or_a_recovery(
     for cut in range(0, len(data), max(1, len(data) // 97)):
         path.write_bytes(data[:cut])
         try:
-            with LogReader(path) as reader:
+            with LogReader(path, allow_incomplete=True) as reader:
                 got = list(reader.ticks())
+                assert reader.incomplete  # every cut loses at least the summary
         except LogError as err:
             _one_line(err, path)
             continue
         assert got == records[: len(got)]
+        with pytest.raises(LogError) as info:  # and without leave, no cut is read
+            list(LogReader(path).ticks())
+        _one_line(info.value, path)
 
 
 def test_corrupted_chunk_is_one_line(tmp_path: Path, good_log: tuple[Path, list]) -> None:  # type: ignore[type-arg]
@@ -157,7 +166,9 @@ def test_sigkill_mid_recording_leaves_a_recoverable_part_file(tmp_path: Path) ->
     assert proc.returncode == -signal.SIGKILL
     assert not path.exists()
     part = part_path(path)
-    with LogReader(part) as reader:
+    with pytest.raises(IncompleteLogError, match="incomplete: ends after byte"):
+        LogReader(part)
+    with LogReader(part, allow_incomplete=True) as reader:
         assert reader.incomplete
         got = list(reader.ticks())
         assert reader.summary().metadata is not None
