@@ -386,11 +386,14 @@ class LogReader:
         run: RunMetadata | None = None
         outcome: Outcome | None = None
         interrupted = False
-        for record in metadata_records:
-            if record.name == RUN_RECORD:
-                run = RunMetadata.from_record(record.metadata)
-            elif record.name == OUTCOME_RECORD:
-                outcome, interrupted = outcome_from_record(record.metadata)
+        try:
+            for record in metadata_records:
+                if record.name == RUN_RECORD:
+                    run = RunMetadata.from_record(record.metadata)
+                elif record.name == OUTCOME_RECORD:
+                    outcome, interrupted = outcome_from_record(record.metadata)
+        except LogError as err:
+            raise self._error(str(err)) from err
         tick_topic = topics.get(schema.TICK)
         if tick_topic is None or tick_topic.count == 0:
             start = end = None
