@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 from pico_replay.errors import LogError
 from pico_replay.log.reader import LogReader
@@ -19,7 +20,14 @@ from pico_stack.perception.features import Features
 from pico_stack.stacks import component_rng, default_registry
 from pico_stack.world_model.model import WorldModel, update_world_model
 
-__all__ = ["local_world_png"]
+__all__ = ["LocalWorldImage", "local_world_image", "local_world_png"]
+
+
+class LocalWorldImage(NamedTuple):
+    """The PNG of a tick and, if the log is incomplete (drawn anyway, by request), why."""
+
+    png: bytes
+    incomplete: str | None
 
 
 def _tick_with_scan(reader: LogReader, tick: int) -> TickRecord:
@@ -48,11 +56,25 @@ def local_world_png(
     log: Path, tick: int, *, params: Sequence[tuple[str, str]] = (), size_px: int = 600
 ) -> bytes:
     """PNG bytes of the local world at ``tick`` of ``log`` (robot frame, robot facing up)."""
+    return local_world_image(log, tick, params=params, size_px=size_px).png
+
+
+def local_world_image(
+    log: Path,
+    tick: int,
+    *,
+    params: Sequence[tuple[str, str]] = (),
+    size_px: int = 600,
+    allow_incomplete: bool = False,
+) -> LocalWorldImage:
+    """The local world at ``tick`` of ``log``, as :func:`local_world_png`; an incomplete log
+    raises :class:`~pico_replay.errors.IncompleteLogError` unless ``allow_incomplete``."""
     from pico_stack.viz.local_world import plot_local_world
 
-    with LogReader(log) as reader:
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         spec = resolve_spec(reader.metadata().stack, Side(params=tuple(params)), log)
         record = _tick_with_scan(reader, tick)
+        incomplete = reader.incomplete_reason
     perception = default_registry().resolve(
         "perception", dict(spec.components).get("perception", "split_merge")
     )
@@ -68,4 +90,4 @@ def local_world_png(
         world, setpoint=target, size_px=size_px, px_per_m=size_px / 10, png=True
     )
     assert isinstance(image, bytes)
-    return image
+    return LocalWorldImage(image, incomplete)

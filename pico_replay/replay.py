@@ -40,7 +40,8 @@ import numpy as np
 
 import pico_stack
 from pico_replay.errors import LogError, PicoError
-from pico_replay.log.metadata import RunMetadata, Source, git_revision
+from pico_replay.log import schema
+from pico_replay.log.metadata import SOURCE_INCOMPLETE, RunMetadata, Source, git_revision
 from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import LogWriter
 from pico_replay.run.lockstep import simulate
@@ -280,7 +281,8 @@ def replay_ticks(
 
 @dataclass(frozen=True, slots=True)
 class SideRun:
-    """What one side produced: its ticks, the spec it ran, its outcome (closed loop) and a label."""
+    """What one side produced: its ticks, the spec it ran, its outcome (closed loop) and a label;
+    ``incomplete`` says why the log it came from is incomplete (read with ``allow_incomplete``)."""
 
     records: list[TickRecord]
     spec: dict[str, object]
@@ -288,15 +290,24 @@ class SideRun:
     label: str
     revision: str | None = None
     warmup_ticks: int = 0
+    incomplete: str | None = None
 
 
 def _replay_metadata(
-    recorded: RunMetadata, spec: StackSpec, *, mode: str, log: Path, rev: str | None
+    recorded: RunMetadata,
+    spec: StackSpec,
+    *,
+    mode: str,
+    log: Path,
+    rev: str | None,
+    incomplete: str | None = None,
 ) -> RunMetadata:
     commit, dirty = (rev, False) if rev else git_revision(Path(pico_stack.__file__).parent)
     extra = dict(recorded.extra)
     extra["replay_of"] = log.name
     extra["replay_mode"] = mode
+    if incomplete is not None and SOURCE_INCOMPLETE not in extra:
+        extra[SOURCE_INCOMPLETE] = incomplete  # (a log made from one keeps the first reason)
     if recorded.stack is not None:
         extra["recorded_stack"] = json.dumps(recorded.stack, sort_keys=True, separators=(",", ":"))
     if recorded.git_commit is not None:
@@ -319,9 +330,13 @@ def run_in_process(
     window: Window | None = None,
     out: Path | None = None,
     force: bool = False,
+    allow_incomplete: bool = False,
 ) -> SideRun:
-    """Run ``side`` (working tree) on ``log``; write its log to ``out`` when given."""
-    with LogReader(log) as reader:
+    """Run ``side`` (working tree) on ``log``; write its log to ``out`` when given.
+
+    An incomplete log raises :class:`~pico_replay.errors.IncompleteLogError` unless
+    ``allow_incomplete``; then the log written says it was made from an incomplete log."""
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         metadata = reader.metadata()
         spec = resolve_spec(metadata.stack, side, log)
         world = known_world(reader)
@@ -341,22 +356,24 @@ def run_in_process(
             sim = None
             records_iter = replay_ticks(reader.ticks(), stack, window)
         mode = "closed-loop" if closed_loop else "open-loop"
-        records: list[TickRecord] = []
+        # Every tick is read before the log is written, so that its metadata can say whether the
+        # log it comes from turned out to be incomplete (a missing tick shows only when read).
+        records = list(records_iter)
+        incomplete = reader.incomplete_reason
+        outcome = sim.outcome if sim is not None else None
         if out is not None:
-            meta = _replay_metadata(metadata, spec, mode=mode, log=log, rev=side.rev)
+            meta = _replay_metadata(
+                metadata, spec, mode=mode, log=log, rev=side.rev, incomplete=incomplete
+            )
             with LogWriter(
                 out, metadata=meta, attachments=reader.attachments(), force=force
             ) as writer:
-                for record in records_iter:
+                for record in records:
                     writer.write_tick(record)
-                    records.append(record)
                 # Open loop: the inputs, and so the run that happened, are the recorded ones.
                 writer.close(sim.outcome if sim is not None else reader.summary().outcome)
                 outcome = writer.outcome if sim is not None else None
-        else:
-            records = list(records_iter)
-            outcome = sim.outcome if sim is not None else None
-    return SideRun(records, spec.to_dict(), outcome, side.label(), side.rev)
+    return SideRun(records, spec.to_dict(), outcome, side.label(), side.rev, incomplete=incomplete)
 
 
 def _recorded_duration(metadata: RunMetadata) -> float | None:
@@ -444,6 +461,7 @@ def run_from_revision(
     window: Window | None = None,
     out: Path | None = None,
     force: bool = False,
+    allow_incomplete: bool = False,
 ) -> SideRun:
     """Run ``side`` with the stack of revision ``side.rev`` in a subprocess; read its log back."""
     assert side.rev is not None
@@ -454,6 +472,7 @@ def run_from_revision(
         args += ["-o", str(target.resolve())]
         args += side.to_args() + (window or Window()).to_args()
         args += ["--closed-loop"] if closed_loop else []
+        args += ["--allow-incomplete"] if allow_incomplete else []
         args += ["--force"] if force or out is None else []
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([str(shim), *filter(None, [env.get("PYTHONPATH")])])
@@ -464,11 +483,14 @@ def run_from_revision(
                 f"the stack of revision {side.rev} ({commit[:10]}) failed: "
                 f"{lines[-1] if lines else f'exit code {done.returncode}'}"
             )
-        with LogReader(target) as reader:
+        with LogReader(target, allow_incomplete=allow_incomplete) as reader:
             records = list(reader.ticks())
             meta = reader.metadata()
             outcome = reader.summary().outcome if closed_loop else None
-    return SideRun(records, dict(meta.stack or {}), outcome, side.label(), commit)
+            incomplete = meta.extra.get(SOURCE_INCOMPLETE) or reader.incomplete_reason
+    return SideRun(
+        records, dict(meta.stack or {}), outcome, side.label(), commit, incomplete=incomplete
+    )
 
 
 def run_side(
@@ -479,17 +501,32 @@ def run_side(
     window: Window | None = None,
     out: Path | None = None,
     force: bool = False,
+    allow_incomplete: bool = False,
 ) -> SideRun:
-    """Run one side on ``log``: in process for the working tree, in a subprocess for a revision."""
+    """Run one side on ``log``: in process for the working tree, in a subprocess for a revision.
+
+    An incomplete log raises :class:`~pico_replay.errors.IncompleteLogError` unless
+    ``allow_incomplete``; then :attr:`SideRun.incomplete` says why it is incomplete."""
     runner = run_from_revision if side.rev else run_in_process
-    return runner(log, side, closed_loop=closed_loop, window=window, out=out, force=force)
+    return runner(
+        log,
+        side,
+        closed_loop=closed_loop,
+        window=window,
+        out=out,
+        force=force,
+        allow_incomplete=allow_incomplete,
+    )
 
 
-def recorded_side(log: Path, window: Window | None = None) -> SideRun:
+def recorded_side(
+    log: Path, window: Window | None = None, *, allow_incomplete: bool = False
+) -> SideRun:
     """The log's own recorded ticks as a side (the default baseline), within ``window``."""
     win = window or Window()
-    with LogReader(log) as reader:
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         metadata = reader.metadata()
+        reader.require(topics=[schema.TICK])
         if not any(topic.startswith("/stack/") for topic in reader.summary().topics):
             raise LogError(
                 f"{log}: records no stack outputs to compare with (an imported robot log?); "
@@ -504,7 +541,8 @@ def recorded_side(log: Path, window: Window | None = None) -> SideRun:
             if win.start is None or win.start.reached(record, first_ns):
                 records.append(record)
         outcome = reader.summary().outcome
-    return SideRun(records, dict(metadata.stack or {}), outcome, "recorded")
+        incomplete = reader.incomplete_reason
+    return SideRun(records, dict(metadata.stack or {}), outcome, "recorded", incomplete=incomplete)
 
 
 # -- self-check ---------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 from pathlib import Path
-from typing import ParamSpec, TypeVar
+from typing import Annotated, ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
@@ -18,6 +18,28 @@ R = TypeVar("R")
 
 #: Diagnostics and progress go to stderr; results go to stdout.
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+#: ``--allow-incomplete`` of every command that reads a log: without it an incomplete log (cut
+#: short, a killed recording's .part, a missing tick) is an error, exit code 3.
+AllowIncomplete = Annotated[
+    bool,
+    typer.Option(
+        "--allow-incomplete",
+        help="Go on with an incomplete log (cut short, a killed recording's .part, a missing "
+        "tick); the outputs then say they come from one.",
+    ),
+]
+
+
+def warn_incomplete(log: Path | str, reason: str | None) -> None:
+    """The stderr line of an output made from an incomplete log (nothing if ``reason`` is None)."""
+    if reason is not None:
+        err_console.print(
+            f"[yellow]warning:[/] {escape(str(log))}: incomplete: {escape(reason)}; "
+            "what follows covers only what it holds",
+            markup=True,
+            highlight=False,
+        )
 
 
 def fail(message: str, code: int = 2) -> typer.Exit:

@@ -15,7 +15,14 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from pico_replay.cli._common import err_console, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    AllowIncomplete,
+    err_console,
+    fail,
+    handle_errors,
+    key_values,
+    warn_incomplete,
+)
 from pico_replay.files import atomic_write
 
 if TYPE_CHECKING:
@@ -72,6 +79,7 @@ def check(
         bool, typer.Option("--json", help="Print one JSON object on stdout.")
     ] = False,
     junit: Annotated[Path | None, typer.Option(help="Write a JUnit XML report here.")] = None,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Replay every golden log through the working tree's stack (open loop, the log's own
     recorded spec) and diff it against its recorded outputs under its tolerance file.
@@ -103,9 +111,18 @@ def check(
         note = result.provenance_note(working)
         if note is not None:
             err_console.print(note)
+        warn_incomplete(result.path, result.incomplete)
 
     started = time.perf_counter()
-    suite = run_checks(logs, params, jobs=jobs, ray_address=ray, working=working, on_result=show)
+    suite = run_checks(
+        logs,
+        params,
+        jobs=jobs,
+        ray_address=ray,
+        working=working,
+        on_result=show,
+        allow_incomplete=allow_incomplete,
+    )
     wall = time.perf_counter() - started
     if as_json:
         typer.echo(json.dumps(suite.to_json(), indent=2, allow_nan=False))
@@ -136,8 +153,15 @@ def _outcome(outcome: Outcome | None) -> str:
 def _describe(plan: UpdatePlan) -> list[str]:
     name = plan.log.name
     if not plan.changed:
+        if plan.incomplete is not None:
+            return [
+                f"incomplete {name}: {plan.incomplete}; the working tree reproduces the "
+                f"{plan.ticks_before} ticks it holds exactly (left as it is)"
+            ]
         return [f"unchanged {name}: the working tree reproduces its references exactly"]
     lines = [f"update {name} ({'re-simulate' if plan.mode == 'closed-loop' else 're-replay'}):"]
+    if plan.incomplete is not None:
+        lines.append(f"  from an incomplete log: {plan.incomplete} (the new log says so)")
     if plan.first_change is not None:
         tick, where = plan.first_change
         lines.append(f"  references change from tick {tick} ({where})")
@@ -181,6 +205,7 @@ def update(
     yes: Annotated[
         bool, typer.Option("--yes", "-y", help="Replace without asking (needed off a terminal).")
     ] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Re-record golden references deliberately with the working tree's stack: stage each new
     log, show what changes, then replace the changed ones atomically after confirmation.
@@ -200,7 +225,9 @@ def update(
     try:
         for log in targets:
             try:
-                plan = stage_update(log, resimulate=resimulate, params=params)
+                plan = stage_update(
+                    log, resimulate=resimulate, params=params, allow_incomplete=allow_incomplete
+                )
             except Exception as err:
                 err_console.print(f"[red]error:[/] {log.name}: {err}", markup=True)
                 failed = True
@@ -279,6 +306,7 @@ def coverage(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print one JSON object on stdout.")
     ] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """What the golden logs exercise: FSM states, transitions and planner links.
 
@@ -286,7 +314,11 @@ def coverage(
     from pico_replay.golden.coverage import suite_coverage
     from pico_replay.golden.suite import discover
 
-    report = suite_coverage(discover(list(directory or [DEFAULT_DIR])))
+    report = suite_coverage(
+        discover(list(directory or [DEFAULT_DIR])), allow_incomplete=allow_incomplete
+    )
+    for name, reason in report.incomplete.items():
+        warn_incomplete(name, reason)
     if as_json:
         typer.echo(json.dumps(report.to_json(), indent=2))
         return

@@ -4,8 +4,9 @@ Exit codes (DESIGN.md): 0 success, 2 usage error, 3 unreadable or incomplete inp
 record`` interrupted by Ctrl-C finishes the log (it is complete and valid up to the last tick,
 its outcome marked interrupted) and exits 130, the shell's code for SIGINT, so scripts can tell
 a cut-short run from a finished one; a second Ctrl-C aborts at once and leaves ``<log>.part``.
-``pico info`` on a log without summary (a killed recording) prints what it recovered, warns on
-stderr and exits 3.
+``pico info`` on an incomplete log (a killed recording's .part, a file cut short, a missing tick)
+prints what it recovered, says why it is incomplete on stderr and exits 3, or 0 with
+``--allow-incomplete``.
 """
 
 from __future__ import annotations
@@ -20,7 +21,15 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    AllowIncomplete,
+    check_output,
+    err_console,
+    fail,
+    handle_errors,
+    key_values,
+    warn_incomplete,
+)
 
 if TYPE_CHECKING:
     from pico_replay.log.info import LogInfo
@@ -206,6 +215,7 @@ def _render(log: LogInfo) -> None:
 def info(
     log: Annotated[Path, typer.Argument(help="Log file (.mcap, or a .mcap.part left by a crash).")],
     json_: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Show a log's topics, run metadata, mission outcome and FSM timeline."""
     from pico_replay.log.info import log_info
@@ -218,12 +228,16 @@ def info(
     summary = result.summary
     if not result.is_pico_log:
         err_console.print(f"warning: {log}: not a pico log (no /pico/tick); try `pico import`")
+    elif summary.tick_count == 0:
+        err_console.print(f"warning: {log}: has no ticks")
     if summary.incomplete:
-        err_console.print(
-            f"[yellow]warning:[/] {log}: {summary.problem}; recovered {summary.tick_count} ticks "
-            "from its complete chunks"
-        )
-        raise typer.Exit(code=3)
+        if not allow_incomplete:
+            err_console.print(
+                f"{log}: incomplete: {summary.problem}; recovered {summary.tick_count} ticks",
+                markup=False,
+            )
+            raise typer.Exit(code=3)
+        warn_incomplete(log, summary.problem)
 
 
 @handle_errors

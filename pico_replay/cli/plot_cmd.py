@@ -7,7 +7,14 @@ from typing import Annotated
 
 import typer
 
-from pico_replay.cli._common import check_output, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    AllowIncomplete,
+    check_output,
+    fail,
+    handle_errors,
+    key_values,
+    warn_incomplete,
+)
 
 
 @handle_errors
@@ -21,6 +28,7 @@ def plot(
     ] = None,
     size: Annotated[int, typer.Option(min=100, max=4000, help="Image side in pixels.")] = 600,
     force: Annotated[bool, typer.Option(help="Overwrite an existing image.")] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Draw the local world of one tick as a PNG (plotLocalWorld).
 
@@ -28,11 +36,18 @@ def plot(
     their set-points, the control target of that tick and PICO's safe space, robot-centred
     (robot facing up)."""
     from pico_replay.files import atomic_write
-    from pico_replay.local_plot import local_world_png
+    from pico_replay.local_plot import local_world_image
 
     if not log.is_file():
         raise fail(f"{log}: no such file", 3)
     check_output(out, force)
-    png = local_world_png(log, tick, params=key_values(set_, "--set"), size_px=size)
-    atomic_write(out, png)
+    image = local_world_image(
+        log,
+        tick,
+        params=key_values(set_, "--set"),
+        size_px=size,
+        allow_incomplete=allow_incomplete,
+    )
+    warn_incomplete(log, image.incomplete)
+    atomic_write(out, image.png)
     typer.echo(str(out))

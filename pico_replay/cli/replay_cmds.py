@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -9,7 +10,15 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from pico_replay.cli._common import check_output, err_console, fail, handle_errors, key_values
+from pico_replay.cli._common import (
+    AllowIncomplete,
+    check_output,
+    err_console,
+    fail,
+    handle_errors,
+    key_values,
+    warn_incomplete,
+)
 
 if TYPE_CHECKING:
     from pico_replay.run.records import Outcome, TickRecord
@@ -104,6 +113,7 @@ def replay(
         Path | None, typer.Option(help="Write a rerun recording of both runs and the diff here.")
     ] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing outputs.")] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Replay LOG's ticks through a stack version, deterministically; optionally diff.
 
@@ -155,7 +165,15 @@ def replay(
         if named is not None:
             resolve_revision(named, repo)  # a bad revision fails before any work is done
     started = time.perf_counter()
-    cand = run_side(log, candidate, closed_loop=closed_loop, window=window, out=out, force=force)
+    cand = run_side(
+        log,
+        candidate,
+        closed_loop=closed_loop,
+        window=window,
+        out=out,
+        force=force,
+        allow_incomplete=allow_incomplete,
+    )
     wall = time.perf_counter() - started
     span_s = _span_s(cand.records)
     err_console.print(
@@ -172,25 +190,30 @@ def replay(
         err_console.print(f"candidate outcome: {_outcome_text(cand.outcome)}")
 
     if not comparing:
-        _maybe_rrd(rrd, log, {"run": cand.records}, None)
+        warn_incomplete(log, cand.incomplete)
+        _maybe_rrd(rrd, log, {"run": cand.records}, None, allow_incomplete)
         return
 
     if baseline_from is not None:
         # A log without a recorded spec (an imported one) gives both sides the --stack named.
-        base_stack = stack if _records_no_spec(log) else None
+        base_stack = stack if _records_no_spec(log, allow_incomplete) else None
         base = run_side(
             log,
             Side(stack=base_stack, rev=baseline_from, repo=repo),
             closed_loop=closed_loop,
             window=window,
+            allow_incomplete=allow_incomplete,
         )
     else:
-        base = recorded_side(log, window)
+        base = recorded_side(log, window, allow_incomplete=allow_incomplete)
+    incomplete = cand.incomplete or base.incomplete
+    warn_incomplete(log, incomplete)
 
     if check:
         result = self_check(base.records, cand.records)
         if result.passed:
-            typer.echo(f"self-check passed: {result.ticks} ticks reproduced exactly")
+            of = f" of an incomplete log ({incomplete})" if incomplete else ""
+            typer.echo(f"self-check passed: {result.ticks} ticks{of} reproduced exactly")
             return
         if result.ticks == 0:
             raise fail(f"{log}: no ticks to check", 3)
@@ -215,6 +238,7 @@ def replay(
         closed_loop=outcomes,
         judge=("closed_loop",) if closed_loop else None,
     )
+    verdict = dataclasses.replace(verdict, incomplete=incomplete)
     err_console.print(f"baseline: {base.label}; candidate: {cand.label}")
     if as_json:
         typer.echo(dumps(verdict))
@@ -230,14 +254,15 @@ def replay(
         log,
         {"baseline": base.records, "candidate": cand.records},
         {"tick": first.tick, "t_s": first.t_s, "channel": first.channel} if first else None,
+        allow_incomplete,
     )
     raise typer.Exit(verdict.exit_code)
 
 
-def _records_no_spec(log: Path) -> bool:
+def _records_no_spec(log: Path, allow_incomplete: bool) -> bool:
     from pico_replay.log.reader import LogReader
 
-    with LogReader(log) as reader:
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         return reader.metadata().stack is None
 
 
@@ -255,7 +280,11 @@ def _outcome_text(outcome: Outcome) -> str:
 
 
 def _maybe_rrd(
-    rrd: Path | None, log: Path, runs: dict[str, list[TickRecord]], diff: object
+    rrd: Path | None,
+    log: Path,
+    runs: dict[str, list[TickRecord]],
+    diff: object,
+    allow_incomplete: bool,
 ) -> None:
     if rrd is None:
         return
@@ -263,7 +292,7 @@ def _maybe_rrd(
     from pico_replay.replay import known_world
     from pico_replay.rerun_view import write_rrd
 
-    with LogReader(log) as reader:
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         world = known_world(reader)
         origin = reader.summary().start_ns or 0
     write_rrd(
@@ -287,6 +316,7 @@ def view(
     log: Annotated[Path, typer.Argument(help="The log to view (.mcap).", show_default=False)],
     out: Annotated[Path, typer.Option("--out", "-o", help="The rerun recording to write (.rrd).")],
     force: Annotated[bool, typer.Option(help="Overwrite an existing output.")] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Write LOG as a rerun recording to browse frame by frame.
 
@@ -299,7 +329,7 @@ def view(
     if not log.is_file():
         raise fail(f"{log}: no such file", 3)
     check_output(out, force)
-    with LogReader(log) as reader:
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         world = known_world(reader)
         write_rrd(
             out,
@@ -309,4 +339,5 @@ def view(
             recording_id=f"pico-{log.stem}",
             time_origin_ns=reader.summary().start_ns or 0,
         )
+        warn_incomplete(log, reader.incomplete_reason)
     typer.echo(str(out))

@@ -41,7 +41,8 @@ EXIT_CODES: dict[Verdict, int] = {Verdict.PASS: 0, Verdict.REGRESSION: 1, Verdic
 class DiffResult:
     """Everything one diff found. ``ticks`` is the number of ticks compared; ``regressions`` the
     channels that regressed (of ``ticks``, ``pose``, ``fsm``, ``links``, ``commands``,
-    ``closed_loop``); ``errors`` why the input was unusable."""
+    ``closed_loop``); ``errors`` why the input was unusable; ``incomplete`` why a log it compared
+    was incomplete (when the user chose to go on with one), else ``None``."""
 
     verdict: Verdict
     ticks: int
@@ -55,6 +56,7 @@ class DiffResult:
     tolerances: Tolerances
     regressions: tuple[str, ...]
     errors: tuple[str, ...]
+    incomplete: str | None = None
 
     @property
     def exit_code(self) -> int:

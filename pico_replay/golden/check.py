@@ -8,7 +8,9 @@ two closed-loop runs.
 
 A log whose spec the working tree cannot build (a stack or component that is not registered any
 more, a parameter key that no longer exists) or whose provenance is missing is an *error* that
-names why: the suite refuses to guess what the reference should be compared with.
+names why: the suite refuses to guess what the reference should be compared with. So is an
+incomplete log (cut short, a missing tick), unless the check is asked to go on with one; its
+result then carries the reason (``incomplete``), in its headline, JSON and JUnit.
 """
 
 from __future__ import annotations
@@ -45,8 +47,19 @@ class LogResult:
     def verdict(self) -> Verdict:
         return self.diff.verdict
 
+    @property
+    def incomplete(self) -> str | None:
+        """Why the log is incomplete (checked anyway, by request), or ``None``."""
+        return self.diff.incomplete
+
     def headline(self) -> str:
         """One line: verdict, log name and, for a regression, the first divergence."""
+        line = self._headline()
+        if self.incomplete is not None:
+            line += f" (from an incomplete log: {self.incomplete})"
+        return line
+
+    def _headline(self) -> str:
         word = self.verdict.value.upper()
         if self.error is not None:
             return f"{word} {self.name}: {self.error}"
@@ -92,6 +105,7 @@ class LogResult:
             "verdict": self.verdict.value,
             "exit_code": self.diff.exit_code,
             "error": self.error,
+            "incomplete": self.incomplete,
             "provenance": prov.to_json() if prov is not None else None,
             "recorded_by_other_commit": (
                 prov.revision.commit != working.commit if prov is not None else None
@@ -106,16 +120,16 @@ def error_result(name: str, path: Path, message: str, prov: Provenance | None = 
     return LogResult(name, path, dataclasses.replace(empty, errors=(message,)), prov, message)
 
 
-def check_log(path: Path, params: Sequence[tuple[str, str]] = ()) -> LogResult:
+def check_log(
+    path: Path, params: Sequence[tuple[str, str]] = (), *, allow_incomplete: bool = False
+) -> LogResult:
     """Check the golden log at ``path`` with the working tree's stack (``params`` on top of its
-    recorded spec). Never raises for a bad log: every problem becomes an ``error`` result."""
+    recorded spec). Never raises for a bad log: every problem becomes an ``error`` result, an
+    incomplete log too unless ``allow_incomplete``."""
     name = path.name
     prov: Provenance | None = None
     try:
-        with LogReader(path) as reader:
-            if reader.incomplete:
-                problem = reader.summary().problem or "no summary"
-                return error_result(name, path, f"{path}: incomplete log ({problem})")
+        with LogReader(path, allow_incomplete=allow_incomplete) as reader:
             metadata = reader.metadata()
             prov = provenance(metadata, path)
             world = known_world(reader)
@@ -129,15 +143,15 @@ def check_log(path: Path, params: Sequence[tuple[str, str]] = ()) -> LogResult:
             message = f"recorded stack spec is unknown to the working tree: {err}"
             return error_result(name, path, message, prov)
         tolerances = resolve_tolerances(path)
-        candidate = run_side(path, side)
-        baseline = recorded_side(path)
+        candidate = run_side(path, side, allow_incomplete=allow_incomplete)
+        baseline = recorded_side(path, allow_incomplete=allow_incomplete)
     except PicoError as err:
         return error_result(name, path, str(err), prov)
     except Exception as err:  # the stack under test is arbitrary code: report, do not crash
         return error_result(name, path, f"the stack raised {type(err).__name__}: {err}", prov)
-    return LogResult(
-        name, path, findings_only(diff_runs(baseline.records, candidate.records, tolerances)), prov
-    )
+    diff = diff_runs(baseline.records, candidate.records, tolerances)
+    diff = dataclasses.replace(diff, incomplete=candidate.incomplete or baseline.incomplete)
+    return LogResult(name, path, findings_only(diff), prov)
 
 
 def findings_only(diff: DiffResult) -> DiffResult:

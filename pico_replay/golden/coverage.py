@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -84,6 +84,8 @@ class SuiteCoverage:
     path_edges: Mapping[Edge, int]  # edge -> number of ticks it was on the planned path
     known_edges: tuple[Edge, ...]
     uncovered_edges: tuple[Edge, ...]
+    #: log name -> why it is incomplete, for the logs walked anyway (``allow_incomplete``)
+    incomplete: Mapping[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         def edge(e: Edge) -> str:
@@ -123,6 +125,7 @@ class SuiteCoverage:
                 "known_edges": len(self.known_edges),
                 "uncovered_edges": [edge(e) for e in self.uncovered_edges],
             },
+            "incomplete": dict(self.incomplete),
         }
 
 
@@ -134,10 +137,13 @@ class _Tally:
     on_path: Counter[Edge]
     known_edges: set[Edge]
     with_links: list[str]
+    incomplete: dict[str, str]
 
 
-def _walk(log: Path, tally: _Tally, known: Mapping[str, KnownMachine]) -> None:
-    with LogReader(log) as reader:
+def _walk(
+    log: Path, tally: _Tally, known: Mapping[str, KnownMachine], allow_incomplete: bool
+) -> None:
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         world = known_world(reader)
         if world.waypoints is not None:
             tally.known_edges |= {(int(i), int(j)) for i, j in world.waypoints.links}
@@ -170,6 +176,8 @@ def _walk(log: Path, tally: _Tally, known: Mapping[str, KnownMachine]) -> None:
         tally.cost_changed.update(changed)
         if has_links:
             tally.with_links.append(log.name)
+        if reader.incomplete_reason is not None:
+            tally.incomplete[log.name] = reader.incomplete_reason
 
 
 def _machine(name: str, tally: _Tally, known: KnownMachine | None) -> MachineCoverage:
@@ -196,13 +204,19 @@ def _machine(name: str, tally: _Tally, known: KnownMachine | None) -> MachineCov
 
 
 def suite_coverage(
-    logs: Sequence[Path], machines: Mapping[str, KnownMachine] | None = None
+    logs: Sequence[Path],
+    machines: Mapping[str, KnownMachine] | None = None,
+    *,
+    allow_incomplete: bool = False,
 ) -> SuiteCoverage:
-    """The coverage of ``logs`` against ``machines`` (default: :func:`known_machines`)."""
+    """The coverage of ``logs`` against ``machines`` (default: :func:`known_machines`).
+
+    Raises :class:`~pico_replay.errors.IncompleteLogError` for an incomplete log unless
+    ``allow_incomplete``; then :attr:`SuiteCoverage.incomplete` names it and why."""
     known = known_machines() if machines is None else dict(machines)
-    tally = _Tally(Counter(), Counter(), Counter(), Counter(), set(), [])
+    tally = _Tally(Counter(), Counter(), Counter(), Counter(), set(), [], {})
     for log in logs:
-        _walk(log, tally, known)
+        _walk(log, tally, known, allow_incomplete)
     names = sorted({m for m, _ in tally.states} | set(known))
     path_edges = dict(sorted(tally.on_path.items()))
     return SuiteCoverage(
@@ -213,4 +227,5 @@ def suite_coverage(
         path_edges=path_edges,
         known_edges=tuple(sorted(tally.known_edges)),
         uncovered_edges=tuple(e for e in sorted(tally.known_edges) if e not in path_edges),
+        incomplete=dict(sorted(tally.incomplete.items())),
     )

@@ -5,6 +5,9 @@ pico-replay gets per-log pass/fail in its normal test run, next to its own tests
 when ``pico golden check`` would pass the log, fails on a regression with the one-line result and
 the first divergence as its text, and fails on an error (unreadable log, unknown stack spec,
 missing provenance) with the reason. Items are named ``golden::<log name>`` and take ``-k``.
+An incomplete log (cut short, a missing tick) fails too, unless ``--pico-golden-allow-incomplete``:
+then its item is judged on what the log holds, carries a user property ``incomplete`` (the
+reason, in pytest's JUnit XML) and is listed at the end of the run.
 
 Nothing heavy is imported until a golden item runs, so the plugin costs nothing to a test run
 that does not use it.
@@ -17,6 +20,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pytest
+
+_INCOMPLETE = pytest.StashKey[list[tuple[str, str]]]()
 
 if TYPE_CHECKING:
     from _pytest._code.code import ExceptionInfo, TerminalRepr
@@ -36,6 +41,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default=[],
         metavar="DIR",
         help="Add one test per golden log (*.mcap) in DIR (repeatable).",
+    )
+    group.addoption(
+        "--pico-golden-allow-incomplete",
+        action="store_true",
+        default=False,
+        help="Check incomplete golden logs (cut short, a missing tick) on what they hold "
+        "instead of failing them; they are listed at the end.",
     )
 
 
@@ -68,7 +80,11 @@ class GoldenItem(pytest.Item):
         from pico_replay.diff import Verdict
         from pico_replay.golden.check import check_log
 
-        result = check_log(self.log)
+        allow = bool(self.config.getoption("--pico-golden-allow-incomplete"))
+        result = check_log(self.log, allow_incomplete=allow)
+        if result.incomplete is not None:
+            self.user_properties.append(("incomplete", result.incomplete))
+            self.config.stash.setdefault(_INCOMPLETE, []).append((self.nodeid, result.incomplete))
         if result.verdict is not Verdict.PASS:
             raise GoldenLogError("\n".join([result.headline(), *result.divergence_lines()]))
 
@@ -96,3 +112,14 @@ def pytest_collection_modifyitems(
         report = config.hook.pytest_make_collect_report(collector=suite)
         config.hook.pytest_collectreport(report=report)  # a failed report counts as an error
         items.extend(i for i in report.result if isinstance(i, pytest.Item))
+
+
+def pytest_terminal_summary(
+    terminalreporter: pytest.TerminalReporter, config: pytest.Config
+) -> None:
+    """List the golden logs that were checked although incomplete."""
+    found = config.stash.get(_INCOMPLETE, [])
+    if found:
+        terminalreporter.section("incomplete golden logs", yellow=True)
+        for nodeid, reason in found:
+            terminalreporter.line(f"{nodeid}: incomplete: {reason}")

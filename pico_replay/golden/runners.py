@@ -82,16 +82,24 @@ def _process_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+def _check(log: Path, params: tuple[tuple[str, str], ...], allow_incomplete: bool) -> LogResult:
+    return check_log(log, params, allow_incomplete=allow_incomplete)
+
+
 def _in_processes(
-    logs: Sequence[Path], params: tuple[tuple[str, str], ...], jobs: int
+    logs: Sequence[Path], params: tuple[tuple[str, str], ...], jobs: int, allow_incomplete: bool
 ) -> Iterator[LogResult]:
     workers = min(jobs, len(logs))
     with ProcessPoolExecutor(max_workers=workers, mp_context=_process_context()) as pool:
-        yield from pool.map(check_log, logs, repeat(params))
+        yield from pool.map(_check, logs, repeat(params), repeat(allow_incomplete))
 
 
 def check_log_data(
-    name: str, data: bytes, tolerance: tuple[str, bytes] | None, params: tuple[tuple[str, str], ...]
+    name: str,
+    data: bytes,
+    tolerance: tuple[str, bytes] | None,
+    params: tuple[tuple[str, str], ...],
+    allow_incomplete: bool = False,
 ) -> LogResult:
     """Check a golden log given as bytes (with its tolerance file's name and bytes), in a private
     temporary folder: what a Ray task runs."""
@@ -100,7 +108,7 @@ def check_log_data(
         log.write_bytes(data)
         if tolerance is not None:
             (Path(tmp) / tolerance[0]).write_bytes(tolerance[1])
-        return check_log(log, params)
+        return check_log(log, params, allow_incomplete=allow_incomplete)
 
 
 def _relocate(result: LogResult, original: Path) -> LogResult:
@@ -110,13 +118,17 @@ def _relocate(result: LogResult, original: Path) -> LogResult:
     def fix(text: str) -> str:
         return text.replace(folder, str(original.parent))
 
-    diff = dataclasses.replace(result.diff, errors=tuple(fix(e) for e in result.diff.errors))
+    diff = dataclasses.replace(
+        result.diff,
+        errors=tuple(fix(e) for e in result.diff.errors),
+        incomplete=fix(result.diff.incomplete) if result.diff.incomplete is not None else None,
+    )
     error = fix(result.error) if result.error is not None else None
     return dataclasses.replace(result, path=original, diff=diff, error=error)
 
 
 def _on_ray(
-    logs: Sequence[Path], params: tuple[tuple[str, str], ...], address: str
+    logs: Sequence[Path], params: tuple[tuple[str, str], ...], address: str, allow_incomplete: bool
 ) -> Iterator[LogResult]:
     try:
         import ray
@@ -133,7 +145,7 @@ def _on_ray(
         for log in logs:
             tol = find_tolerance_file(log)
             shipped = (tol.name, tol.read_bytes()) if tol is not None else None
-            refs.append(task.remote(log.name, log.read_bytes(), shipped, params))
+            refs.append(task.remote(log.name, log.read_bytes(), shipped, params, allow_incomplete))
         for log, ref in zip(logs, refs, strict=True):
             yield _relocate(ray.get(ref), log)
     finally:
@@ -149,19 +161,21 @@ def run_checks(
     ray_address: str | None = None,
     working: Revision | None = None,
     on_result: Callable[[LogResult], None] | None = None,
+    allow_incomplete: bool = False,
 ) -> SuiteResult:
     """Check every log of ``logs`` (with parameter overrides ``params``) and collect the results
     in the order given; ``on_result`` sees each result as soon as it (and every earlier one) is
-    ready. ``jobs`` > 1 uses that many worker processes; ``ray_address`` runs Ray tasks instead."""
+    ready. ``jobs`` > 1 uses that many worker processes; ``ray_address`` runs Ray tasks instead.
+    An incomplete log is an error unless ``allow_incomplete``."""
     if jobs < 1:
         raise GoldenError(f"--jobs {jobs}: expected at least 1")
     overrides = tuple(params)
     if ray_address is not None:
-        stream: Iterable[LogResult] = _on_ray(logs, overrides, ray_address)
+        stream: Iterable[LogResult] = _on_ray(logs, overrides, ray_address, allow_incomplete)
     elif jobs > 1 and len(logs) > 1:
-        stream = _in_processes(logs, overrides, jobs)
+        stream = _in_processes(logs, overrides, jobs, allow_incomplete)
     else:
-        stream = (check_log(log, overrides) for log in logs)
+        stream = (_check(log, overrides, allow_incomplete) for log in logs)
     results: list[LogResult] = []
     for result in stream:
         results.append(result)

@@ -14,6 +14,10 @@ Two ways, and the default is openpilot's: references are replay outputs on fixed
 Either way the new log keeps its provenance: the spec it ran (the recorded spec with any
 overrides), its seed, and the git commit and dirty flag of the working tree, with the previous
 spec and commit under ``recorded_stack`` / ``recorded_git_commit``.
+
+An incomplete golden log (cut short, a missing tick) is not updated unless asked to go on with
+it; the staged log then says it was made from an incomplete log (``source_incomplete``), and so
+is incomplete itself.
 """
 
 from __future__ import annotations
@@ -56,6 +60,7 @@ class UpdatePlan:
     new_outcome: Outcome | None
     old: Provenance
     new: Provenance
+    incomplete: str | None = None  # why the golden log is incomplete (updated anyway, by request)
 
     @property
     def changed(self) -> bool:
@@ -71,21 +76,31 @@ class UpdatePlan:
 
 
 def stage_update(
-    log: Path, *, resimulate: bool = False, params: Sequence[tuple[str, str]] = ()
+    log: Path,
+    *,
+    resimulate: bool = False,
+    params: Sequence[tuple[str, str]] = (),
+    allow_incomplete: bool = False,
 ) -> UpdatePlan:
     """Write the updated log of ``log`` to :func:`staged_path` and describe the change.
 
-    Raises a ``PicoError`` when the log has no provenance, its spec cannot be built, or (with
-    ``resimulate``) it has no attached scenario."""
-    with LogReader(log) as reader:
+    Raises a ``PicoError`` when the log has no provenance, its spec cannot be built, (with
+    ``resimulate``) it has no attached scenario, or it is incomplete and not ``allow_incomplete``.
+    """
+    with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         old = provenance(reader.metadata(), log)
     staged = staged_path(log)
     try:
         new_run = run_side(
-            log, Side(params=tuple(params)), closed_loop=resimulate, out=staged, force=True
+            log,
+            Side(params=tuple(params)),
+            closed_loop=resimulate,
+            out=staged,
+            force=True,
+            allow_incomplete=allow_incomplete,
         )
-        before = recorded_side(log)
-        with LogReader(staged) as reader:
+        before = recorded_side(log, allow_incomplete=allow_incomplete)
+        with LogReader(staged, allow_incomplete=allow_incomplete) as reader:
             new = provenance(reader.metadata(), staged)
             new_outcome = reader.summary().outcome
         tolerances = resolve_tolerances(log)
@@ -115,6 +130,7 @@ def stage_update(
         new_outcome=new_outcome,
         old=old,
         new=new,
+        incomplete=before.incomplete or new_run.incomplete,
     )
 
 

@@ -8,10 +8,15 @@ to_s); a field that does not apply is ``null``. FSM times are seconds since the 
 The outcome is the ``pico_outcome`` record the writer stored at close; a simulated log without it
 (a recording cut short) gets one derived from the ``/sim/events`` that survived, flagged
 ``outcome_derived``. Logs not from the simulator have no mission outcome: only ``time_s``.
+
+An incomplete log is read as far as it goes (``pico info`` shows what it recovered): its
+``incomplete`` is true and ``problem`` (and ``incomplete_reason``, the same) says why, whether that
+was known on open or found while reading (a missing tick).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,7 +40,12 @@ class LogInfo:
 
     @property
     def is_pico_log(self) -> bool:
-        return schema.TICK in self.summary.topics
+        """A log of pico's (ticks, or the ``pico_run`` record of a run without any)."""
+        return schema.TICK in self.summary.topics or self.summary.metadata is not None
+
+    @property
+    def incomplete_reason(self) -> str | None:
+        return self.summary.problem
 
     def outcome_json(self) -> dict[str, Any]:
         if self.outcome is None:
@@ -93,6 +103,7 @@ class LogInfo:
             "attachments": [a.name for a in s.attachments],
             "incomplete": s.incomplete,
             "problem": s.problem,
+            "incomplete_reason": s.problem,
             "interrupted": s.interrupted,
             "outcome_derived": self.outcome_derived,
             "events": len(self.timeline.events),
@@ -100,10 +111,14 @@ class LogInfo:
 
 
 def log_info(path: Path) -> LogInfo:
-    """Read what ``pico info`` shows; raises :class:`LogError` for an unreadable file."""
-    with LogReader(path) as reader:
-        summary = reader.summary()
-        timeline = reader.timeline()
+    """Read what ``pico info`` shows, of an incomplete log too (its reason in the summary's
+    ``problem``); raises :class:`LogError` for an unreadable file."""
+    with LogReader(path, allow_incomplete=True) as reader:
+        timeline = reader.timeline()  # (which checks the ticks too)
+        reason = reader.incomplete_reason
+        summary = dataclasses.replace(
+            reader.summary(), incomplete=reason is not None, problem=reason
+        )
     outcome, derived = summary.outcome, False
     meta = summary.metadata
     if (

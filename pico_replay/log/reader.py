@@ -475,7 +475,8 @@ class LogReader:
                 and self._summary.tick_count == 0
                 and self._summary.metadata is not None
             ):
-                raise self._error("has no ticks (the run ended before its first tick)")
+                why = "" if self.incomplete else " (the run ended before its first tick)"
+                raise self._error(f"has no ticks{why}")
             if topic not in self._summary.topics:
                 have = ", ".join(sorted(self._summary.topics)) or "none"
                 raise self._error(f"has no topic {topic} (topics: {have})")

@@ -215,6 +215,7 @@ def to_json(result: DiffResult) -> dict[str, JsonValue]:
             "extra": _ranges(al.extra),
         },
         "tolerances": result.tolerances.as_dict(),
+        "incomplete": result.incomplete,
     }
     nonfinite: list[str] = []
     out = {key: _plain(value, key, nonfinite) for key, value in document.items()}

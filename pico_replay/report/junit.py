@@ -5,8 +5,10 @@ One ``<testsuite>`` (inside ``<testsuites>``, the layout pytest writes) holds a 
 log and channel: ``classname`` is the log's name, ``name`` the channel (ticks, pose, fsm, links,
 commands, closed_loop). A regressed channel carries ``<failure message=...>`` with the findings as
 its text; when a log's input is unusable every channel carries ``<error>`` (no data never passes);
-a closed-loop case without a closed-loop run is ``<skipped>``. Built with ``xml.etree``, so the
-document is always well-formed.
+a closed-loop case without a closed-loop run is ``<skipped>``. A log that was incomplete (compared
+anyway, by the user's choice) gives each of its cases a ``<property name="incomplete">`` with the
+reason and a ``<system-err>`` line saying so. Built with ``xml.etree``, so the document is always
+well-formed.
 """
 
 from __future__ import annotations
@@ -25,6 +27,9 @@ def _testcase(
 ) -> str:
     """Append one testcase; return its outcome (``passed``, ``failure``, ``error``, ``skipped``)."""
     case = ET.SubElement(suite, "testcase", {"classname": log, "name": channel, "time": "0"})
+    if result.incomplete is not None:
+        properties = ET.SubElement(case, "properties")
+        ET.SubElement(properties, "property", {"name": "incomplete", "value": result.incomplete})
     if result.verdict is Verdict.ERROR:
         error = ET.SubElement(case, "error", {"message": "; ".join(result.errors), "type": "error"})
         error.text = "\n".join(result.errors)
@@ -49,6 +54,9 @@ def junit_xml(results: Sequence[tuple[str, DiffResult]], suite_name: str = "pico
         found = findings(result, limit=20)
         for channel in CHANNEL_TITLES:
             counts[_testcase(suite, log, channel, result, found[channel])] += 1
+            if result.incomplete is not None:  # (system-err comes last in a testcase)
+                err = ET.SubElement(suite[-1], "system-err")
+                err.text = f"{log}: from an incomplete log: {result.incomplete}"
     totals = {
         "tests": str(sum(counts.values())),
         "failures": str(counts["failure"]),

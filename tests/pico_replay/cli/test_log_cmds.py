@@ -121,11 +121,20 @@ def test_info_on_a_truncated_log_recovers_warns_and_exits_3(tmp_path: Path) -> N
     cut.write_bytes(data[: len(data) * 2 // 3])
     result = runner.invoke(app, ["info", str(cut), "--json"])
     assert result.exit_code == 3
-    assert "warning" in result.stderr
-    assert "recovered" in result.stderr
+    assert result.stderr.startswith(f"{cut}: incomplete: truncated after byte ")
+    assert f" of {cut.stat().st_size}, in a chunk record; recovered " in result.stderr
+    assert result.stderr.count("\n") == 1
     info = json.loads(result.stdout)
     _check_info_json(info)
     assert info["incomplete"] is True
+    assert info["incomplete_reason"] == info["problem"]
+    assert info["problem"].startswith("truncated after byte ")
+    # Asked to go on: the same output, exit 0, and a warning that it comes from an incomplete log.
+    allowed = runner.invoke(app, ["info", str(cut), "--json", "--allow-incomplete"])
+    assert allowed.exit_code == 0
+    assert allowed.stdout == result.stdout
+    assert "warning:" in allowed.stderr
+    assert f"{cut}: incomplete: truncated after byte " in allowed.stderr
     assert 100 < info["ticks"] < 140
     assert info["outcome_derived"] is True
     assert info["outcome"]["collisions"] == 1
@@ -157,7 +166,7 @@ def test_sigkilled_record_is_recovered_by_info(tmp_path: Path) -> None:
     assert not out.exists()
     result = runner.invoke(app, ["info", str(part), "--json"])
     assert result.exit_code == 3
-    assert "warning" in result.stderr
+    assert result.stderr.startswith(f"{part}: incomplete: ")
     info = json.loads(result.stdout)
     assert info["incomplete"] is True
     assert info["source"] == "sim"

@@ -98,6 +98,87 @@ def write_log(
     return path
 
 
+def rewrite_with_mcap_writer(path: Path, source: Path, tick_data: bytes | None) -> Path:
+    """``source``'s first four ticks rewritten with mcap's own writer; the /pico/tick message of
+    tick 2 replaced by ``tick_data`` (kept if ``None``)."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    from pico_replay.log import schema
+
+    with source.open("rb") as f:
+        reader = make_reader(f)
+        messages = [
+            (s, c, m) for s, c, m in reader.iter_messages(log_time_order=True) if m.sequence < 4
+        ]
+        meta = next(iter(reader.iter_metadata()))
+    with path.open("wb") as out:
+        writer = Writer(out)
+        writer.start(profile="ros2", library="test")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        writer.add_metadata(meta.name, meta.metadata)
+        for s, c, m in messages:
+            assert s is not None
+            if s.id not in schemas:
+                schemas[s.id] = writer.register_schema(s.name, s.encoding, s.data)
+            if c.id not in channels:
+                channels[c.id] = writer.register_channel(
+                    c.topic, c.message_encoding, schemas[s.id], c.metadata
+                )
+            data = m.data
+            if tick_data is not None and c.topic == schema.TICK and m.sequence == 2:
+                data = tick_data
+            writer.add_message(channels[c.id], m.log_time, data, m.publish_time, m.sequence)
+        writer.finish()
+    return path
+
+
+#: The ways a log can be incomplete that :func:`incomplete_copy` makes.
+INCOMPLETE_KINDS = ("truncated", "part", "gap", "index")
+
+
+def incomplete_copy(source: Path, folder: Path, kind: str) -> Path:
+    """A copy of the log ``source`` in ``folder`` that is incomplete in the way ``kind`` says:
+    cut at 60 % (``truncated``), the same as a killed recording's ``.part`` (``part``), without
+    tick 20 (``gap``), or with one byte of its chunk index changed (``index``)."""
+    import struct
+
+    from pico_replay.log.reader import LogReader
+    from pico_replay.log.writer import part_path
+
+    data = source.read_bytes()
+    if kind in ("truncated", "part"):
+        target = folder / source.name
+        target = part_path(target) if kind == "part" else target
+        target.write_bytes(data[: len(data) * 6 // 10])
+        return target
+    target = folder / source.name
+    if kind == "gap":
+        with LogReader(source) as reader:
+            metadata, attachments = reader.metadata(), reader.attachments()
+            records = [r for r in reader.ticks() if r.tick.index != 20]
+            outcome = reader.summary().outcome
+        with LogWriter(target, metadata=metadata, attachments=attachments, force=True) as writer:
+            for record in records:
+                writer.write_tick(record)
+            writer.close(outcome)
+        return target
+    assert kind == "index", kind
+    out = bytearray(data)
+    footer = len(out) - 8 - 29
+    _, _, start, offsets, _ = struct.unpack_from("<BQQQI", out, footer)
+    at = start
+    while at < offsets:  # the first chunk index record of the summary
+        opcode, length = struct.unpack_from("<BQ", out, at)
+        if opcode == 0x08:
+            out[at + 9 + 8] ^= 0x10  # its chunk's message end time
+            break
+        at += 9 + length
+    target.write_bytes(bytes(out))
+    return target
+
+
 # -- hypothesis strategies -------------------------------------------------------------------
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64, min_value=-1e6, max_value=1e6)

@@ -12,8 +12,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from mcap.reader import make_reader
-from mcap.writer import Writer
 
 from pico_replay.errors import IncompleteLogError, LogError
 from pico_replay.log import schema
@@ -21,7 +19,7 @@ from pico_replay.log.metadata import SOURCE_INCOMPLETE, RunMetadata, Source
 from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import LogWriter
 from pico_replay.run.records import TickRecord
-from tests.pico_replay.log.log_support import synthetic_records, write_log
+from tests.pico_replay.log.log_support import rewrite_with_mcap_writer, synthetic_records, write_log
 
 _RECORD = struct.Struct("<BQ")
 _FOOTER = struct.Struct("<BQQQI")
@@ -184,39 +182,8 @@ def test_a_log_without_ticks_says_so(tmp_path: Path) -> None:
     assert "has no ticks" in _one_line(info.value, path)
 
 
-def _foreign_log(path: Path, source: Path, tick_data: bytes | None) -> Path:
-    """``source``'s first ticks rewritten with mcap's own writer; the third tick's /pico/tick
-    message replaced by ``tick_data`` (kept if ``None``)."""
-    with source.open("rb") as f:
-        reader = make_reader(f)
-        messages = [
-            (s, c, m) for s, c, m in reader.iter_messages(log_time_order=True) if m.sequence < 4
-        ]
-        meta = next(iter(reader.iter_metadata()))
-    with path.open("wb") as out:
-        writer = Writer(out)
-        writer.start(profile="ros2", library="test")
-        schemas: dict[int, int] = {}
-        channels: dict[int, int] = {}
-        writer.add_metadata(meta.name, meta.metadata)
-        for s, c, m in messages:
-            assert s is not None
-            if s.id not in schemas:
-                schemas[s.id] = writer.register_schema(s.name, s.encoding, s.data)
-            if c.id not in channels:
-                channels[c.id] = writer.register_channel(
-                    c.topic, c.message_encoding, schemas[s.id], c.metadata
-                )
-            data = m.data
-            if tick_data is not None and c.topic == schema.TICK and m.sequence == 2:
-                data = tick_data
-            writer.add_message(channels[c.id], m.log_time, data, m.publish_time, m.sequence)
-        writer.finish()
-    return path
-
-
 def test_a_foreign_mcap_of_a_pico_log_reads(tmp_path: Path, good_log: Path, records: list) -> None:  # type: ignore[type-arg]
-    path = _foreign_log(tmp_path / "foreign.mcap", good_log, None)
+    path = rewrite_with_mcap_writer(tmp_path / "foreign.mcap", good_log, None)
     with LogReader(path) as reader:
         assert list(reader.ticks()) == records[:4]
 
@@ -226,7 +193,7 @@ def test_random_bytes_in_a_tick_message_are_one_line(
     tmp_path: Path, good_log: Path, size: int
 ) -> None:
     noise = np.random.default_rng(size).integers(0, 256, size, dtype=np.uint8).tobytes()
-    path = _foreign_log(tmp_path / "noise.mcap", good_log, noise)
+    path = rewrite_with_mcap_writer(tmp_path / "noise.mcap", good_log, noise)
     with LogReader(path) as reader, pytest.raises(LogError) as info:
         list(reader.ticks())
     text = _one_line(info.value, path)
