@@ -190,14 +190,38 @@ def statistics_problem(summary: Summary, data_end: int) -> str | None:
         if counted != listed:
             return f"its statistics count {counted} {what}, its index lists {listed}"
     end = len(MAGIC)
+    indexed: dict[int, int] = {}
     for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-        if index.chunk_start_offset < end or index.chunk_start_offset + index.chunk_length > (
-            data_end
-        ):
-            return f"its chunk index lists a chunk at byte {index.chunk_start_offset} that overlaps"
-        end = index.chunk_start_offset + index.chunk_length
+        start = index.chunk_start_offset
+        if start < end or start + index.chunk_length + index.message_index_length > data_end:
+            return f"its chunk index lists a chunk at byte {start} that overlaps another record"
+        end = start + index.chunk_length + index.message_index_length
+        problem = _count_index_entries(index.message_index_offsets, end, indexed)
+        if problem is not None:
+            return f"its chunk index of the chunk at byte {start} {problem}"
     if stats.message_count and not summary.chunk_indexes:
         return f"its statistics count {stats.message_count} messages but it indexes no chunk"
+    if any(c.message_index_offsets for c in summary.chunk_indexes):
+        by_stats = {cid: n for cid, n in stats.channel_message_counts.items() if n}
+        for channel in sorted(set(indexed) | set(by_stats)):
+            if indexed.get(channel, 0) != by_stats.get(channel, 0):
+                return (
+                    f"its statistics count {by_stats.get(channel, 0)} messages on channel "
+                    f"{channel}, its chunk indexes {indexed.get(channel, 0)}"
+                )
+    return None
+
+
+def _count_index_entries(offsets: dict[int, int], end: int, counts: dict[int, int]) -> str | None:
+    """Add to ``counts`` the messages per channel that a chunk's MessageIndex records hold,
+    from where they start (``offsets``) and where the last one ends (``end``): a MessageIndex is
+    a record head, channel id (u16), entries' byte length (u32) and 16 bytes per message."""
+    ordered = sorted(offsets.items(), key=lambda item: item[1])
+    for (channel, at), (_, after) in zip(ordered, [*ordered[1:], (0, end)], strict=True):
+        entries, odd = divmod(after - at - RECORD_HEAD.size - 6, 16)
+        if odd or entries < 0:
+            return f"puts the message index of channel {channel} at byte {at}, not a record"
+        counts[channel] = counts.get(channel, 0) + entries
     return None
 
 

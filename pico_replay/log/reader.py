@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import itertools
 import os
-from collections.abc import Callable, Generator, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType, TracebackType
@@ -173,15 +173,13 @@ def _chunked_messages(
     wanted: frozenset[str] | None,
     start_ns: int | None,
     end_ns: int | None,
-) -> Generator[Raw, None, int]:
-    """Walk the chunks in file order (= log-time order, checked by the caller) through the index;
-    returns how many messages of ``wanted`` it saw (to check against the statistics).
+) -> Iterator[Raw]:
+    """Walk the chunks in file order (= log-time order, checked by the caller) through the index.
 
     Records inside a chunk are framed as opcode (u8), length (u64), body (MCAP spec, "Records");
     a Message body is channel id (u16), sequence (u32), log time, publish time (u64), data.
     """
     topics = {cid: ch.topic for cid, ch in summary.channels.items()}
-    seen = 0
     for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
         if start_ns is not None and index.message_end_time < start_ns:
             continue
@@ -209,12 +207,10 @@ def _chunked_messages(
                     and (start_ns is None or log_time >= start_ns)
                     and (end_ns is None or log_time < end_ns)
                 ):
-                    seen += 1
                     yield Raw(topic, log_time, sequence, view[body + 22 : body + length])
             offset = body + length
         if offset != size:
             raise McapError("the last record of a chunk runs past its end")
-    return seen
 
 
 class LogReader:
@@ -237,7 +233,6 @@ class LogReader:
         except OSError as err:
             raise LogError(f"{self.path}: cannot open: {err.strerror}") from err
         self._reason: str | None = None
-        self._last_tick = _NO_TICK
         try:
             self._open()
         except BaseException:
@@ -314,9 +309,8 @@ class LogReader:
             assert summary is not None
             try:
                 if _chunks_in_time_order(summary):
-                    seen = yield from _chunked_messages(stream, summary, wanted, start_ns, end_ns)
+                    yield from _chunked_messages(stream, summary, wanted, start_ns, end_ns)
                 else:
-                    seen = 0
                     for _, channel, message in SeekingReader(
                         stream, validate_crcs=True
                     ).iter_messages(
@@ -325,24 +319,17 @@ class LogReader:
                         starting_at=start_ns,
                         ending_before=end_ns,
                     ):
-                        seen += 1
                         yield Raw(channel.topic, message.log_time, message.sequence, message.data)
             except READ_ERRORS as err:
                 raise self._error(f"corrupt data near byte {stream.tell()}", err) from err
-            if start_ns is None and end_ns is None:
-                self._check_count(summary, wanted, seen)
 
-    def _check_count(self, summary: Summary, wanted: frozenset[str] | None, seen: int) -> None:
-        """After a whole pass: as many messages as the statistics count (of the wanted topics)."""
-        stats = summary.statistics
-        assert stats is not None
-        expected = sum(
-            count
-            for channel_id, count in stats.channel_message_counts.items()
-            if wanted is None or summary.channels[channel_id].topic in wanted
-        )
+    def _check_tick_count(self, seen: int) -> None:
+        """After a whole pass: as many ticks as the summary counts (a per-tick, not per-message,
+        check: what each tick holds is checked by decoding it, the per-channel message counts
+        against the chunk indexes on open)."""
+        expected = self._summary.tick_count
         if seen != expected:
-            self._incomplete(f"holds {seen} messages where its statistics count {expected}")
+            self._incomplete(f"holds {seen} ticks where its statistics count {expected}")
 
     # -- summary --------------------------------------------------------------------------------
 
@@ -496,35 +483,41 @@ class LogReader:
             if expected is not None and info.msgtype != expected:
                 raise self._error(f"topic {topic} has type {info.msgtype!r}, expected {expected!r}")
 
-    def _next_tick(self, index: int, t_ns: int) -> None:
-        """Tick indices must be contiguous: a jump is a tick that is missing from the log."""
-        last = self._last_tick
-        if last != _NO_TICK and index != last + 1:
-            if index <= last:
-                raise self._error(f"tick {index} at log time {t_ns} ns comes after tick {last}")
-            missing = f"tick {last + 1}" if index == last + 2 else f"ticks {last + 1}-{index - 1}"
-            self._incomplete(
-                f"{missing} missing (tick {index} at log time {t_ns} ns follows tick {last})"
-            )
-        self._last_tick = index
+    def _gap(self, last: int, index: int, t_ns: int) -> None:
+        """Tick ``index`` follows tick ``last`` (not ``last + 1``): ticks are missing, or the log
+        is out of order. Tick indices are the messages' ``sequence`` (the writer's contract)."""
+        if index <= last:
+            raise self._error(f"tick {index} at log time {t_ns} ns comes after tick {last}")
+        missing = f"tick {last + 1}" if index == last + 2 else f"ticks {last + 1}-{index - 1}"
+        self._incomplete(
+            f"{missing} missing (tick {index} at log time {t_ns} ns follows tick {last})"
+        )
 
     def ticks(self, start_ns: int | None = None, end_ns: int | None = None) -> Iterator[TickRecord]:
         """The ticks with ``start_ns <= t_ns < end_ns``, in order, one at a time.
 
         Raises :class:`IncompleteLogError` at a gap in the tick indices (unless allowed)."""
         self._check_types()
-        self._last_tick = _NO_TICK
         group: list[tuple[str, bytes | memoryview]] = []
         key: tuple[int, int] = (0, 0)
+        seen, last = 0, _NO_TICK
         for raw in self._raw_messages(None, start_ns, end_ns):
             message_key = (raw.log_time, raw.sequence)
             if message_key != key and group:
+                if key[1] != last + 1 and seen:
+                    self._gap(last, key[1], key[0])
+                seen, last = seen + 1, key[1]
                 yield self._decode(group, key)
                 group = []
             key = message_key
             group.append((raw.topic, raw.data))
         if group:
+            if key[1] != last + 1 and seen:
+                self._gap(last, key[1], key[0])
+            seen += 1
             yield self._decode(group, key)
+        if start_ns is None and end_ns is None:
+            self._check_tick_count(seen)
 
     def _decode(
         self, group: list[tuple[str, bytes | memoryview]], key: tuple[int, int]
@@ -536,7 +529,6 @@ class LogReader:
         except Exception as err:  # data from a file: whatever a decoder raises on bad bytes
             topic = undecodable_topic(group) or "message group"
             raise self._error(f"undecodable {topic} message at log time {key[0]} ns", err) from err
-        self._next_tick(record.tick.index, key[0])
         return record
 
     def timeline(self) -> Timeline:
@@ -550,10 +542,12 @@ class LogReader:
             schema.FSM: decode_fsm,
             schema.EVENTS: decode_event,
         }
-        self._last_tick = _NO_TICK
+        seen, last = 0, _NO_TICK
         for raw in self._raw_messages([t for t in wanted if t in self._summary.topics], None, None):
             if raw.topic == schema.TICK:
-                self._next_tick(raw.sequence, raw.log_time)
+                if raw.sequence != last + 1 and seen:
+                    self._gap(last, raw.sequence, raw.log_time)
+                seen, last = seen + 1, raw.sequence
                 continue
             try:
                 value = decoders[raw.topic](raw.data)
@@ -571,6 +565,7 @@ class LogReader:
         if current is not None:
             end = self._summary.end_ns if self._summary.end_ns is not None else current[2]
             runs.append(FsmRun(current[0], current[1], current[2], max(end, current[2])))
+        self._check_tick_count(seen)
         return Timeline(tuple(runs), tuple(events))
 
     def close(self) -> None:

@@ -127,7 +127,7 @@ def test_statistics_that_disagree_with_themselves(tmp_path: Path, good_log: Path
         LogReader(path)
 
 
-def test_statistics_that_count_messages_the_log_does_not_hold(
+def test_statistics_that_count_messages_the_chunk_indexes_do_not_hold(
     tmp_path: Path, good_log: Path
 ) -> None:
     data = bytearray(good_log.read_bytes())
@@ -141,10 +141,11 @@ def test_statistics_that_count_messages_the_log_does_not_hold(
     struct.pack_into("<HQ", data, first, channel, n + 1)
     path = tmp_path / "counts.mcap"
     path.write_bytes(_with_new_summary_crc(data))
-    with LogReader(path) as reader, pytest.raises(IncompleteLogError) as info:
-        list(reader.ticks())
-    assert f"holds {count} messages where its statistics count {count + 1}" in _one_line(
-        info.value, path
+    with pytest.raises(IncompleteLogError) as info:
+        LogReader(path)
+    text = _one_line(info.value, path)
+    assert (
+        f"its statistics count {n + 1} messages on channel {channel}, its chunk indexes {n}" in text
     )
 
 
@@ -228,33 +229,37 @@ def _chunk_spans(data: bytes) -> list[tuple[int, int]]:
     return [(a, b) for a, b in spans]
 
 
-@st.composite
-def damage(draw: st.DrawFn, data: bytes) -> bytes:
-    kind = draw(st.sampled_from(["cut", "flip", "drop"]))
+def _damaged(data: bytes, kind: str, at: int, flips: list[tuple[int, int]]) -> bytes:
+    """``data`` cut at ``at``, with bytes XORed at ``flips``, or without one of its chunks."""
     if kind == "cut":
-        return data[: draw(st.integers(0, len(data) - 1))]
+        return data[: at % len(data)]
     if kind == "flip":
         out = bytearray(data)
-        for at in draw(st.lists(st.integers(0, len(data) - 1), min_size=1, max_size=3)):
-            out[at] ^= draw(st.integers(1, 255))
+        for position, mask in flips:
+            out[position % len(data)] ^= mask
         return bytes(out)
-    start, end = draw(st.sampled_from(_chunk_spans(data)))
+    spans = _chunk_spans(data)
+    start, end = spans[at % len(spans)]
     return data[:start] + data[end:]
 
 
 @settings(
-    max_examples=150,
-    deadline=None,
-    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.data_too_large],
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
-@given(st.data())
+@given(
+    kind=st.sampled_from(["cut", "flip", "drop"]),
+    at=st.integers(0, 2**32),
+    flips=st.lists(st.tuples(st.integers(0, 2**32), st.integers(1, 255)), min_size=1, max_size=3),
+)
 def test_damaged_logs_read_whole_or_say_they_did_not(
     tmp_path: Path,
     tiny: tuple[bytes, list, dict],  # type: ignore[type-arg]
-    data: st.DataObject,
+    kind: str,
+    at: int,
+    flips: list[tuple[int, int]],
 ) -> None:
     original, records, attachments = tiny
-    damaged = data.draw(damage(original))
+    damaged = _damaged(original, kind, at, flips)
     path = tmp_path / "fuzz.mcap"
     path.write_bytes(damaged)
     # Strict: either the whole, identical log, or a LogError (incomplete or unreadable).
