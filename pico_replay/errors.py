@@ -7,6 +7,7 @@ from pico_stack.errors import PicoError
 __all__ = [
     "BagTopicError",
     "CrashError",
+    "IncompleteLogError",
     "LogError",
     "LogWriteError",
     "OutputError",
@@ -22,6 +23,14 @@ class SimError(PicoError):
 
 class LogError(PicoError):
     """A log is unreadable, truncated, or misses a required topic or attachment."""
+
+    exit_code = 3
+
+
+class IncompleteLogError(LogError):
+    """A log holds less than its whole run: cut short, a killed recording's ``.part``, a summary
+    that fails its checks, a missing tick, or a log written from such a log. The message is one
+    line, ``LOG: incomplete: <reason>``; commands go on only with ``--allow-incomplete``."""
 
     exit_code = 3
 

@@ -20,7 +20,7 @@ import traceback
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from types import FrameType
-from typing import Any, ParamSpec, TypeVar
+from typing import Annotated, Any, ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
@@ -34,6 +34,28 @@ R = TypeVar("R")
 
 #: Diagnostics and progress go to stderr; results go to stdout (:func:`out_console`).
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+#: ``--allow-incomplete`` of every command that reads a log: without it an incomplete log (cut
+#: short, a killed recording's .part, a missing tick) is an error, exit code 3.
+AllowIncomplete = Annotated[
+    bool,
+    typer.Option(
+        "--allow-incomplete",
+        help="Go on with an incomplete log (cut short, a killed recording's .part, a missing "
+        "tick); the outputs then say they come from one.",
+    ),
+]
+
+
+def warn_incomplete(log: Path | str, reason: str | None) -> None:
+    """The stderr line of an output made from an incomplete log (nothing if ``reason`` is None)."""
+    if reason is not None:
+        err_console.print(
+            f"[yellow]warning:[/] {escape(str(log))}: incomplete: {escape(reason)}; "
+            "what follows covers only what it holds",
+            markup=True,
+            highlight=False,
+        )
 
 
 class _OutConsole(Console):

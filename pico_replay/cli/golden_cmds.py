@@ -18,6 +18,7 @@ import typer
 from rich.markup import escape
 
 from pico_replay.cli._common import (
+    AllowIncomplete,
     PicoCommand,
     check_outputs,
     err_console,
@@ -25,6 +26,7 @@ from pico_replay.cli._common import (
     handle_errors,
     key_values,
     one_line,
+    warn_incomplete,
 )
 from pico_replay.files import atomic_write
 from pico_stack.errors import PicoError
@@ -95,6 +97,7 @@ def check(
     junit: Annotated[Path | None, typer.Option(help="Write a JUnit XML report here.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite an existing JUnit report.")] = False,
     trust_log: TrustLogOption = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Replay every golden log through the working tree's stack (open loop, the log's own
     recorded spec) and diff it against its recorded outputs under its tolerance file.
@@ -136,6 +139,7 @@ def check(
         note = result.provenance_note(working)
         if note is not None:
             err_console.print(escape(note))
+        warn_incomplete(result.path, result.incomplete)
 
     started = time.perf_counter()
     suite = run_checks(
@@ -146,6 +150,7 @@ def check(
         working=working,
         on_result=show,
         trust_log=trust_log,
+        allow_incomplete=allow_incomplete,
     )
     wall = time.perf_counter() - started
     if as_json:
@@ -180,8 +185,15 @@ def _outcome(outcome: Outcome | None) -> str:
 def _describe(plan: UpdatePlan) -> list[str]:
     name = plan.log.name
     if not plan.changed:
+        if plan.incomplete is not None:
+            return [
+                f"incomplete {name}: {plan.incomplete}; the working tree reproduces the "
+                f"{plan.ticks_before} ticks it holds exactly (left as it is)"
+            ]
         return [f"unchanged {name}: the working tree reproduces its references exactly"]
     lines = [f"update {name} ({'re-simulate' if plan.mode == 'closed-loop' else 're-replay'}):"]
+    if plan.incomplete is not None:
+        lines.append(f"  from an incomplete log: {plan.incomplete} (the new log says so)")
     if plan.first_change is not None:
         tick, where = plan.first_change
         lines.append(f"  references change from tick {tick} ({where})")
@@ -226,6 +238,7 @@ def update(
         bool, typer.Option("--yes", "-y", help="Replace without asking (needed off a terminal).")
     ] = False,
     trust_log: TrustLogOption = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Re-record golden references deliberately with the working tree's stack: stage each new
     log, show what changes, then replace the changed ones atomically after confirmation.
@@ -245,7 +258,13 @@ def update(
     try:
         for log in targets:
             try:
-                plan = stage_update(log, resimulate=resimulate, params=params, trust_log=trust_log)
+                plan = stage_update(
+                    log,
+                    resimulate=resimulate,
+                    params=params,
+                    trust_log=trust_log,
+                    allow_incomplete=allow_incomplete,
+                )
             except Exception as err:
                 code = err.exit_code if isinstance(err, PicoError) else 4
                 crashed = "" if isinstance(err, PicoError) else f"crashed: {type(err).__name__}: "
@@ -339,6 +358,7 @@ def coverage(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print one JSON object on stdout.")
     ] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """What the golden logs exercise: FSM states, transitions and planner links.
 
@@ -346,7 +366,11 @@ def coverage(
     from pico_replay.golden.coverage import suite_coverage
     from pico_replay.golden.suite import discover
 
-    report = suite_coverage(discover(list(directory or [DEFAULT_DIR])))
+    report = suite_coverage(
+        discover(list(directory or [DEFAULT_DIR])), allow_incomplete=allow_incomplete
+    )
+    for name, reason in report.incomplete.items():
+        warn_incomplete(name, reason)
     if as_json:
         typer.echo(json.dumps(report.to_json(), indent=2))
         return

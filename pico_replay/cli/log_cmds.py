@@ -6,8 +6,9 @@ record`` interrupted by Ctrl-C finishes the log (it is complete and valid up to 
 its outcome marked interrupted) and exits 130, the shell's code for SIGINT, so scripts can tell
 a cut-short run from a finished one; SIGTERM does the same and exits 143. A second signal aborts
 at once and leaves ``<log>.part``.
-``pico info`` on a log without summary (a killed recording) prints what it recovered, warns on
-stderr and exits 3.
+``pico info`` on an incomplete log (a killed recording's .part, a file cut short, a missing tick)
+prints what it recovered, says why it is incomplete on stderr and exits 3, or 0 with
+``--allow-incomplete``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from rich.markup import escape
 from pico_replay.cli._common import (
     EXIT_SIGINT,
     EXIT_SIGTERM,
+    AllowIncomplete,
     check_input,
     check_outputs,
     err_console,
@@ -33,6 +35,7 @@ from pico_replay.cli._common import (
     handle_errors,
     key_values,
     out_console,
+    warn_incomplete,
 )
 
 if TYPE_CHECKING:
@@ -267,6 +270,7 @@ def _refuse_bag(path: Path) -> None:
 def info(
     log: Annotated[Path, typer.Argument(help="Log file (.mcap, or a .mcap.part left by a crash).")],
     json_: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Show a log's topics, run metadata, mission outcome and FSM timeline."""
     from pico_replay.log.info import log_info
@@ -285,13 +289,16 @@ def info(
             f"`pico import {log} -o run.mcap`",
             markup=False,
         )
+    elif summary.tick_count == 0:
+        err_console.print(f"warning: {log}: has no ticks", markup=False)
     if summary.incomplete:
-        err_console.print(
-            f"[yellow]warning:[/] {escape(f'{log}: {summary.problem}')}; recovered "
-            f"{summary.tick_count} ticks "
-            "from its complete chunks"
-        )
-        raise typer.Exit(code=3)
+        if not allow_incomplete:
+            err_console.print(
+                f"{log}: incomplete: {summary.problem}; recovered {summary.tick_count} ticks",
+                markup=False,
+            )
+            raise typer.Exit(code=3)
+        warn_incomplete(log, summary.problem)
 
 
 @handle_errors

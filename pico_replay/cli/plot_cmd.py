@@ -7,7 +7,14 @@ from typing import Annotated
 
 import typer
 
-from pico_replay.cli._common import check_input, check_outputs, handle_errors, key_values
+from pico_replay.cli._common import (
+    AllowIncomplete,
+    check_input,
+    check_outputs,
+    handle_errors,
+    key_values,
+    warn_incomplete,
+)
 
 
 @handle_errors
@@ -27,6 +34,7 @@ def plot(
             "--trust-log", help="Let the log's stack spec name an import path and run it."
         ),
     ] = False,
+    allow_incomplete: AllowIncomplete = False,
 ) -> None:
     """Draw the local world of one tick as a PNG (plotLocalWorld).
 
@@ -34,12 +42,18 @@ def plot(
     their set-points, the control target of that tick and PICO's safe space, robot-centred
     (robot facing up)."""
     from pico_replay.files import atomic_write
-    from pico_replay.local_plot import local_world_png
+    from pico_replay.local_plot import local_world_image
 
     check_input(log, "log")
     check_outputs({"-o": out}, inputs=[log], force=force)
-    png = local_world_png(
-        log, tick, params=key_values(set_, "--set"), size_px=size, trust_log=trust_log
+    image = local_world_image(
+        log,
+        tick,
+        params=key_values(set_, "--set"),
+        size_px=size,
+        trust_log=trust_log,
+        allow_incomplete=allow_incomplete,
     )
-    atomic_write(out, png)
+    warn_incomplete(log, image.incomplete)
+    atomic_write(out, image.png)
     typer.echo(str(out))

@@ -46,7 +46,8 @@ class DiffResult:
     channels that regressed (of ``ticks``, ``pose``, ``fsm``, ``links``, ``commands``,
     ``closed_loop``); ``judged`` the channels whose findings could make one (a closed-loop
     comparison reports the others but judges only the outcome); ``errors`` why the input was
-    unusable."""
+    unusable; ``incomplete`` why a log it compared was incomplete (when the user chose to go on
+    with one), else ``None``."""
 
     verdict: Verdict
     ticks: int
@@ -61,6 +62,7 @@ class DiffResult:
     regressions: tuple[str, ...]
     errors: tuple[str, ...]
     judged: tuple[str, ...] = CHANNELS_JUDGED
+    incomplete: str | None = None
 
     @property
     def exit_code(self) -> int:

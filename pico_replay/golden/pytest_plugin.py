@@ -5,6 +5,9 @@ pico-replay gets per-log pass/fail in its normal test run, next to its own tests
 when ``pico golden check`` would pass the log, fails on a regression with the one-line result and
 the first divergence as its text, and fails on an error (unreadable log, unknown stack spec,
 missing provenance) with the reason. Items are named ``golden::<log name>`` and take ``-k``.
+An incomplete log (cut short, a missing tick) fails too, unless ``--pico-golden-allow-incomplete``:
+then its item is judged on what the log holds, carries a user property ``incomplete`` (the
+reason, in pytest's JUnit XML) and is listed at the end of the run.
 
 A log is data: a log whose stack spec names an import path (``module:attr``) fails with the
 reason instead of importing it (``python -m pytest`` has the working folder on ``sys.path``, so a
@@ -28,6 +31,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pytest
+
+_INCOMPLETE = pytest.StashKey[list[tuple[str, str]]]()
 
 if TYPE_CHECKING:
     from _pytest._code.code import ExceptionInfo, TerminalRepr
@@ -53,6 +58,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         action="store_true",
         default=False,
         help="Let the golden logs' stack specs name import paths (module:attr) and run them.",
+    )
+    group.addoption(
+        "--pico-golden-allow-incomplete",
+        action="store_true",
+        default=False,
+        help="Check incomplete golden logs (cut short, a missing tick) on what they hold "
+        "instead of failing them; they are listed at the end.",
     )
 
 
@@ -107,7 +119,11 @@ class GoldenItem(pytest.Item):
         from pico_replay.golden.check import check_log
 
         trust = bool(self.config.getoption("--pico-golden-trust-log"))
-        result = check_log(self.log, trust_log=trust)
+        allow = bool(self.config.getoption("--pico-golden-allow-incomplete"))
+        result = check_log(self.log, trust_log=trust, allow_incomplete=allow)
+        if result.incomplete is not None:
+            self.user_properties.append(("incomplete", result.incomplete))
+            self.config.stash.setdefault(_INCOMPLETE, []).append((self.nodeid, result.incomplete))
         if result.verdict is not Verdict.PASS:
             raise GoldenLogError("\n".join([result.headline(), *result.divergence_lines()]))
 
@@ -159,3 +175,14 @@ def _typed_folders(argv: Sequence[str]) -> set[str]:
         elif arg.startswith("--pico-golden="):
             out.add(arg.partition("=")[2])
     return out
+
+
+def pytest_terminal_summary(
+    terminalreporter: pytest.TerminalReporter, config: pytest.Config
+) -> None:
+    """List the golden logs that were checked although incomplete."""
+    found = config.stash.get(_INCOMPLETE, [])
+    if found:
+        terminalreporter.section("incomplete golden logs", yellow=True)
+        for nodeid, reason in found:
+            terminalreporter.line(f"{nodeid}: incomplete: {reason}")

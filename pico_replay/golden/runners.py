@@ -85,12 +85,24 @@ def _process_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+def _check(
+    log: Path, params: tuple[tuple[str, str], ...], trust_log: bool, allow_incomplete: bool
+) -> LogResult:
+    return check_log(log, params, trust_log, allow_incomplete=allow_incomplete)
+
+
 def _in_processes(
-    logs: Sequence[Path], params: tuple[tuple[str, str], ...], jobs: int, trust_log: bool
+    logs: Sequence[Path],
+    params: tuple[tuple[str, str], ...],
+    jobs: int,
+    trust_log: bool,
+    allow_incomplete: bool,
 ) -> Iterator[LogResult]:
     workers = min(jobs, len(logs))
     with ProcessPoolExecutor(max_workers=workers, mp_context=_process_context()) as pool:
-        yield from pool.map(check_log, logs, repeat(params), repeat(trust_log))
+        yield from pool.map(
+            _check, logs, repeat(params), repeat(trust_log), repeat(allow_incomplete)
+        )
 
 
 def check_log_data(
@@ -99,6 +111,7 @@ def check_log_data(
     tolerance: tuple[str, bytes] | None,
     params: tuple[tuple[str, str], ...],
     trust_log: bool = False,
+    allow_incomplete: bool = False,
 ) -> LogResult:
     """Check a golden log given as bytes (with its tolerance file's name and bytes), in a private
     temporary folder: what a Ray task runs."""
@@ -107,7 +120,7 @@ def check_log_data(
         log.write_bytes(data)
         if tolerance is not None:
             (Path(tmp) / tolerance[0]).write_bytes(tolerance[1])
-        return check_log(log, params, trust_log)
+        return check_log(log, params, trust_log, allow_incomplete=allow_incomplete)
 
 
 def _relocate(result: LogResult, original: Path) -> LogResult:
@@ -117,13 +130,21 @@ def _relocate(result: LogResult, original: Path) -> LogResult:
     def fix(text: str) -> str:
         return text.replace(folder, str(original.parent))
 
-    diff = dataclasses.replace(result.diff, errors=tuple(fix(e) for e in result.diff.errors))
+    diff = dataclasses.replace(
+        result.diff,
+        errors=tuple(fix(e) for e in result.diff.errors),
+        incomplete=fix(result.diff.incomplete) if result.diff.incomplete is not None else None,
+    )
     error = fix(result.error) if result.error is not None else None
     return dataclasses.replace(result, path=original, diff=diff, error=error)
 
 
 def _on_ray(
-    logs: Sequence[Path], params: tuple[tuple[str, str], ...], address: str, trust_log: bool
+    logs: Sequence[Path],
+    params: tuple[tuple[str, str], ...],
+    address: str,
+    trust_log: bool,
+    allow_incomplete: bool,
 ) -> Iterator[LogResult]:
     try:
         import ray
@@ -140,7 +161,11 @@ def _on_ray(
         for log in logs:
             tol = find_tolerance_file(log)
             shipped = (tol.name, tol.read_bytes()) if tol is not None else None
-            refs.append(task.remote(log.name, log.read_bytes(), shipped, params, trust_log))
+            refs.append(
+                task.remote(
+                    log.name, log.read_bytes(), shipped, params, trust_log, allow_incomplete
+                )
+            )
         for log, ref in zip(logs, refs, strict=True):
             yield _relocate(ray.get(ref), log)
     finally:
@@ -157,20 +182,24 @@ def run_checks(
     working: Revision | None = None,
     on_result: Callable[[LogResult], None] | None = None,
     trust_log: bool = False,
+    allow_incomplete: bool = False,
 ) -> SuiteResult:
     """Check every log of ``logs`` (with parameter overrides ``params``) and collect the results
     in the order given; ``on_result`` sees each result as soon as it (and every earlier one) is
     ready. ``jobs`` > 1 uses that many worker processes; ``ray_address`` runs Ray tasks instead.
-    ``trust_log`` lets the logs' specs name import paths (see :func:`check_log`)."""
+    ``trust_log`` lets the logs' specs name import paths (see :func:`check_log`).
+    An incomplete log is an error unless ``allow_incomplete``."""
     if jobs < 1:
         raise GoldenError(f"--jobs {jobs}: expected at least 1")
     overrides = tuple(params)
     if ray_address is not None:
-        stream: Iterable[LogResult] = _on_ray(logs, overrides, ray_address, trust_log)
+        stream: Iterable[LogResult] = _on_ray(
+            logs, overrides, ray_address, trust_log, allow_incomplete
+        )
     elif jobs > 1 and len(logs) > 1:
-        stream = _in_processes(logs, overrides, jobs, trust_log)
+        stream = _in_processes(logs, overrides, jobs, trust_log, allow_incomplete)
     else:
-        stream = (check_log(log, overrides, trust_log) for log in logs)
+        stream = (_check(log, overrides, trust_log, allow_incomplete) for log in logs)
     results: list[LogResult] = []
     for result in stream:
         results.append(result)
