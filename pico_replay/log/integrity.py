@@ -59,6 +59,7 @@ READ_ERRORS: Final = (
     KeyError,
     IndexError,
     RuntimeError,  # lz4.frame raises RuntimeError on corrupt frames
+    OverflowError,  # a damaged length too large to read or seek to
     UnicodeDecodeError,
     MemoryError,
     OSError,  # seeking before the start of a file shorter than a footer

@@ -29,6 +29,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
@@ -61,7 +62,11 @@ from pico_stack.stacks.components import split_merge_perception as perception  #
 
 #: Stacks and components the user names on the command line (allowed: the user asked).
 TOOLS_MODULE = "pico_corpus_tools"
+#: What the slow stack of :data:`TOOLS_SOURCE` creates when it starts stepping.
+SLOW_STARTED = "{tmpdir}/pico-corpus-slow-{pid}"
 TOOLS_SOURCE = '''"""Stacks and components for the corpus, named on the command line."""
+import os
+import tempfile
 import time
 
 from pico_stack.stacks.build import build_escape_stack
@@ -74,10 +79,19 @@ def boom(params, rng):
 
 
 class _Slow:
+    """Steps slowly, and says it has begun: a file named after the process in the temporary
+    folder (a replay computes every tick before it writes its log, so no output file shows
+    that the work is under way)."""
+
     def __init__(self, inner):
         self.inner = inner
+        self.started = False
 
     def step(self, tick):
+        if not self.started:
+            self.started = True
+            marker = os.path.join(tempfile.gettempdir(), f"pico-corpus-slow-{os.getpid()}")
+            open(marker, "w").close()
         time.sleep(0.05)
         return self.inner.step(tick)
 
@@ -399,7 +413,7 @@ def _rows() -> list[Case]:
             "terminated",
             run="signal",
             signum=signal.SIGTERM,
-            wait_for="{out}/x.mcap.part",
+            wait_for=SLOW_STARTED,
         ),
         Case(
             "replay-o-sigint",
@@ -408,7 +422,7 @@ def _rows() -> list[Case]:
             "interrupted",
             run="signal",
             signum=signal.SIGINT,
-            wait_for="{out}/x.mcap.part",
+            wait_for=SLOW_STARTED,
         ),
         # -- hostile option values -----------------------------------------------------------
         Case("replay-stack-not-factory", f"replay {log} --stack os:getcwd", 2, "not a factory"),
@@ -659,13 +673,17 @@ def _run_process(case: Case, argv: list[str], corpus: Corpus, places: dict[str, 
     if case.run == "signal":
         assert case.wait_for is not None
         assert case.signum is not None
-        trigger = Path(case.wait_for.format(**places))
+        trigger = Path(
+            case.wait_for.format(**places, tmpdir=tempfile.gettempdir(), pid=proc.pid)
+        )
         deadline = time.monotonic() + 120
         while not trigger.exists() and time.monotonic() < deadline:
             assert proc.poll() is None, "the command ended before it could be signalled"
             time.sleep(0.01)
         time.sleep(0.3)  # well into the work
         proc.send_signal(case.signum)
+        if case.wait_for == SLOW_STARTED:
+            trigger.unlink(missing_ok=True)
     out, err = proc.communicate(timeout=120)
     return Ran(proc.returncode, out, err)
 
