@@ -97,12 +97,22 @@ class Corner:
     concave when the walk ``A→C→B`` turns left (``cross(C - A, B - C) > 0``) and convex when it
     turns right; equivalently, a convex corner lies on the robot's side of the chord ``A–B``.
     ``lines`` are the indices of the two lines in :attr:`Features.lines`.
+
+    ``orientation`` rad (robot frame) is the direction of the bisector of the corner pointing
+    to the free side the robot sees it from: between the two walls for a concave corner, away
+    from both for a convex one (the hospital localization compares it with the map's corners,
+    :mod:`pico_stack.perception.map_corners`). ``range_m`` is the corner's distance.
     """
 
     index: int
     point: Vec2
     convex: bool
     lines: tuple[int, int]
+    orientation: float = 0.0
+
+    @property
+    def range_m(self) -> float:
+        return math.hypot(self.point[0], self.point[1])
 
 
 @dataclass(frozen=True, slots=True)

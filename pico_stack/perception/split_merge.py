@@ -12,7 +12,8 @@ The method is the escape-room perception of group 6, Mobile Robot Control 2020 w
    of its chord are merged back). The edge point belongs to both lines.
 4. ``MIN_LINE_LENGTH``: lines with fewer points are stray points and are dropped.
 5. *Corners*: the edge point between two kept lines of one run; convex or concave as defined in
-   :class:`~pico_stack.perception.features.Corner` (the hospital-challenge extension of the wiki).
+   :class:`~pico_stack.perception.features.Corner` (the hospital-challenge extension of the wiki),
+   with the orientation of its bisector (towards the free side) and its range.
 6. *Gaps* (``gapDetect``): two subsequent lines whose facing ends are at least ``MIN_GAP_SIZE``
    apart. The opening is measured from the nearer end across to the other line (to the foot of
    the perpendicular on its extension when that part of it may be hidden, so an object standing
@@ -166,8 +167,25 @@ def detect_corners(lines: list[Line], ccw: bool = True) -> tuple[Corner, ...]:
             continue
         (ax, ay), (cx, cy), (bx, by) = a.begin, a.end, b.end
         turn = sign * ((cx - ax) * (by - cy) - (cy - ay) * (bx - cx))
-        out.append(Corner(a.end_index, a.end, turn < 0.0, (i, i + 1)))
+        convex = turn < 0.0
+        out.append(Corner(a.end_index, a.end, convex, (i, i + 1), _bisector(a, b, convex)))
     return tuple(out)
+
+
+def _bisector(a: Line, b: Line, convex: bool) -> float:
+    """Orientation (rad) of the corner where ``a`` ends and ``b`` begins: the bisector of the
+    two walls seen from the corner, turned round for a convex corner so it points to the free
+    side (see :class:`~pico_stack.perception.features.Corner`)."""
+    (cx, cy) = a.end
+    ux, uy = a.begin[0] - cx, a.begin[1] - cy
+    vx, vy = b.end[0] - cx, b.end[1] - cy
+    lu, lv = math.hypot(ux, uy), math.hypot(vx, vy)
+    if lu == 0.0 or lv == 0.0:
+        return math.atan2(-cy, -cx)
+    bx, by = ux / lu + vx / lv, uy / lu + vy / lv
+    if math.hypot(bx, by) < 1e-9:  # straight: no side is preferred, face the robot
+        return math.atan2(-cy, -cx)
+    return math.atan2(-by, -bx) if convex else math.atan2(by, bx)
 
 
 def _across(line: Line, p: Vec2, gap_lo: float, gap_hi: float) -> Vec2:

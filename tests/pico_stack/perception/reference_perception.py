@@ -115,7 +115,16 @@ def reference_perceive(scan: LaserScan, params: PerceptionParams) -> Features:
             turn = (cx - ax) * (by - cy) - (cy - ay) * (bx - cx)
             if scan.angle_increment < 0:
                 turn = -turn
-            corners.append(Corner(a.end_index, a.end, turn < 0.0, (i, i + 1)))
+            convex = turn < 0.0
+            # The corner's orientation is the bisector of the angle between its two walls,
+            # seen from the corner, turned round for a convex corner so it faces the robot.
+            to_a = math.atan2(ay - cy, ax - cx)
+            to_b = math.atan2(by - cy, bx - cx)
+            mid = to_a + math.remainder(to_b - to_a, 2 * math.pi) / 2
+            if convex:
+                mid += math.pi
+            orientation = math.remainder(mid, 2 * math.pi)
+            corners.append(Corner(a.end_index, a.end, convex, (i, i + 1), orientation))
 
     gaps = []
     m = params.gap_margin

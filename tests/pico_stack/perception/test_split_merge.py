@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -36,7 +37,11 @@ def _scan(ranges: np.ndarray) -> LaserScan:
 
 def _same(a, b) -> None:  # type: ignore[no-untyped-def]
     assert a.lines == b.lines
-    assert a.corners == b.corners
+    assert [dataclasses.replace(c, orientation=0.0) for c in a.corners] == [
+        dataclasses.replace(c, orientation=0.0) for c in b.corners
+    ]
+    for ca, cb in zip(a.corners, b.corners, strict=True):
+        assert abs(math.remainder(ca.orientation - cb.orientation, 2 * math.pi)) < 1e-9
     assert a.gaps == b.gaps
     assert a.exit_walls == b.exit_walls
 
