@@ -33,10 +33,15 @@ from pico_stack.errors import ParamError
 
 __all__ = [
     "ControlParams",
+    "CornerMatchParams",
     "FollowWallParams",
+    "HospitalParams",
+    "LocalizationParams",
     "MonitorParams",
     "Params",
     "PerceptionParams",
+    "RouteParams",
+    "SamplingParams",
     "apply_overrides",
     "get_param",
     "param_keys",
@@ -140,12 +145,135 @@ class ControlParams:
 
 
 @dataclass(frozen=True, slots=True)
+class CornerMatchParams:
+    """The feature-based sensor model of the hospital particle filter (group 6, 2020 wiki,
+    "Feature based sensor model"): per pair of an observed and an expected corner, one term
+    ``1 / (1 + (|difference| / scale) ** power)`` (the inverse power of the difference) for each
+    of x, y (robot frame, m), orientation (rad) and distance (m); their product, times
+    ``type_mismatch_factor`` when a convex corner meets a concave one. The wiki gives no numbers:
+    the scales, the power and the factor are our choice.
+
+    ``match_radius_m``: an expected corner farther than this from an observed one (in position)
+    does not match it at all; our addition, so each observed corner is compared with the few map
+    corners near it instead of all of them (at 0.4 m the terms of x and y alone are below
+    ``1e-2`` of a perfect match with the default scales).
+    """
+
+    scale_xy_m: float = _bounded(0.08, gt=0.0)
+    scale_orientation_rad: float = _bounded(0.35, gt=0.0)
+    scale_range_m: float = _bounded(0.08, gt=0.0)
+    power: float = _bounded(2.0, gt=0.0)
+    type_mismatch_factor: float = _bounded(0.05, ge=0.0, le=1.0)
+    match_radius_m: float = _bounded(0.4, gt=0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class SamplingParams:
+    """The region particles are generated in (wiki: "Update the range where particles are
+    generated according to this uncertainty"; "the particle range around PICO is made as an
+    ellipse in order to focus more on the direction of larger drift").
+
+    ``certainty_weight``: the certainty (m) is multiplied by this to give the ellipse's minor
+    semi-axis (m), clipped to ``[min_radius_m, max_radius_m]``. ``drift_stretch``: the major
+    semi-axis is the minor one plus this times the correction the last run made to the
+    odometry-predicted position (m), along that correction. ``heading_weight`` rad/m: the
+    certainty times this is the half-range of sampled headings, clipped to
+    ``[min_heading_rad, pi]``. ``start_area``: ``xmin, ymin, xmax, ymax`` (m, map frame) where
+    particles are drawn while the pose is unknown; empty: the map's first start area, else the
+    whole map. All numbers are our choice (the wiki gives none).
+    """
+
+    certainty_weight: float = _bounded(2.0, gt=0.0)
+    min_radius_m: float = _bounded(0.04, gt=0.0)
+    max_radius_m: float = _bounded(0.8, gt=0.0)
+    drift_stretch: float = _bounded(2.0, ge=0.0)
+    heading_weight: float = _bounded(3.0, gt=0.0)
+    min_heading_rad: float = _bounded(0.03, gt=0.0, le=math.pi)
+    start_area: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class LocalizationParams:
+    """The Monte Carlo particle filter of the hospital stack (group 6, 2020 wiki, "Perception").
+
+    ``particles``: particles generated per run (wiki: "NUMBEROFPARTICLES", in the configuration).
+    ``resample_passes``: how many times the particles are resampled by weight per run (wiki:
+    "one or several times"), with ``resampling`` ``multinomial`` or ``systematic``.
+    ``min_corners``: corners needed to run the filter and compute the certainty (wiki: three, to
+    constrain three degrees of freedom). ``max_corner_range_m``: observed and expected corners
+    beyond this distance are not used (the LRF reaches 10 m; far corners are poorly placed by
+    the edge detection). ``outlier_sigma``: in the certainty, an observed corner whose smallest
+    distance to an expected one lies more than this many standard deviations above the mean of
+    the others, and more than ``outlier_floor_m``, is an unknown object and neglected (repeated
+    until none is). ``certain_below_m``: the pose is confirmed while the certainty (mean
+    smallest distance, m) is below this; ``lost_above_m``: a confirmed pose is lost again when
+    the certainty rises above this. ``promote_count``:
+    an unknown corner seen this many times (while certain) within ``promote_match_m`` of the
+    same place is added to the map (wiki, "Object detection"); ``promote_half_angle_rad``: the
+    half opening of the cone it is then expected to be seen from (the rules: corners about right
+    angles). Numbers other than three corners are our choice.
+    """
+
+    particles: int = _bounded(600, ge=1)
+    resample_passes: int = _bounded(2, ge=1)
+    resampling: Literal["multinomial", "systematic"] = "multinomial"
+    min_corners: int = _bounded(3, ge=1)
+    max_corner_range_m: float = _bounded(6.0, gt=0.0)
+    outlier_sigma: float = _bounded(1.5, gt=0.0)
+    outlier_floor_m: float = _bounded(0.05, ge=0.0)
+    certain_below_m: float = _bounded(0.05, gt=0.0)
+    lost_above_m: float = _bounded(0.15, gt=0.0)
+    promote_count: int = _bounded(15, ge=1)
+    promote_match_m: float = _bounded(0.1, gt=0.0)
+    promote_half_angle_rad: float = _bounded(math.pi / 4, gt=0.0, le=math.pi / 2)
+    match: CornerMatchParams = field(default_factory=CornerMatchParams)
+    sampling: SamplingParams = field(default_factory=SamplingParams)
+
+
+@dataclass(frozen=True, slots=True)
+class RouteParams:
+    """A scripted route for the hospital stack until it has a planner: map-frame waypoints
+    ``x0, y0, x1, y1, ...`` (m) driven in order with ``GoToPoint`` on the localization estimate;
+    ``reach_m``: a waypoint counts as reached within this distance. Empty: stand still.
+    ``speed_scale``: the share of ``GoToPoint``'s translation speed used. ``search_turn_radps``:
+    the turn rate of the wiki's LOCALIZATION FAILED state, "a small rotation", made while the
+    scan shows fewer corners than ``localization.min_corners`` (our number)."""
+
+    waypoints: tuple[float, ...] = ()
+    reach_m: float = _bounded(0.15, gt=0.0)
+    speed_scale: float = _bounded(0.6, gt=0.0, le=1.0)
+    search_turn_radps: float = _bounded(1.0, ge=0.0)
+
+
+def _hospital_perception() -> PerceptionParams:
+    return PerceptionParams(min_line_length=10)
+
+
+@dataclass(frozen=True, slots=True)
+class HospitalParams:
+    """What only the hospital stack uses. ``perception``: its own line and edge detection, the
+    escape room's except ``MIN_LINE_LENGTH`` 10 points (our choice: the 0.2 m wall ends and
+    door posts of the hospitals span about 16 beams at 3 m, and without them a corridor shows
+    too few corners). ``route``: the scripted route that stands in for the planner.
+    ``localize_ticks``: ticks in LOCALIZATION without a confirmed position before PICO goes to
+    LOCALIZATION FAILED (the wiki's threshold on "how many iterations PICO has made in finding its
+    position"); ``turn_ticks``: how long its "small rotation" lasts there. Our numbers."""
+
+    perception: PerceptionParams = field(default_factory=_hospital_perception)
+    route: RouteParams = field(default_factory=RouteParams)
+    localize_ticks: int = _bounded(40, ge=1)
+    turn_ticks: int = _bounded(10, ge=1)
+
+
+@dataclass(frozen=True, slots=True)
 class Params:
-    """The root of the tree. The hospital stack adds its subtrees here as further fields."""
+    """The root of the tree: the escape stack's subtrees, the localization and the hospital's."""
 
     perception: PerceptionParams = field(default_factory=PerceptionParams)
     monitor: MonitorParams = field(default_factory=MonitorParams)
     control: ControlParams = field(default_factory=ControlParams)
+    localization: LocalizationParams = field(default_factory=LocalizationParams)
+    hospital: HospitalParams = field(default_factory=HospitalParams)
 
 
 # --------------------------------------------------------------------------------------------

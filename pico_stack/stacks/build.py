@@ -26,10 +26,22 @@ from pico_stack.stacks.escape import (
     PerceptionComponent,
     StrategyComponent,
 )
+from pico_stack.stacks.hospital import (
+    HospitalStack,
+    HospitalState,
+    LocalizationComponent,
+)
+from pico_stack.stacks.hospital import PerceptionComponent as HospitalPerception
 from pico_stack.stacks.registry import Registry, default_registry
 from pico_stack.stacks.spec import StackSpec
 
-__all__ = ["BuildContext", "build_escape_stack", "build_stack", "component_rng"]
+__all__ = [
+    "BuildContext",
+    "build_escape_stack",
+    "build_hospital_stack",
+    "build_stack",
+    "component_rng",
+]
 
 
 def component_rng(seed: int, kind: str) -> np.random.Generator:
@@ -101,3 +113,16 @@ def build_escape_stack(ctx: BuildContext) -> EscapeStack:
         strategy=cast(StrategyComponent, ctx.component("strategy", "escape")),
         control=cast(ControlComponent, ctx.component("control", "escape")),
     )
+
+
+def build_hospital_stack(ctx: BuildContext) -> HospitalStack:
+    """The ``hospital`` stack factory; it needs the known map."""
+    if ctx.known_map is None:
+        raise RegistryError("stack 'hospital' needs a known map (the scenario's vector map)")
+    perception = cast(HospitalPerception, ctx.component("perception", "split_merge_hospital"))
+    localizer = ctx.component("localization", "particle_filter")
+    start = getattr(localizer, "start", None)
+    if not callable(start):
+        raise RegistryError("localization component has no start(map) method")
+    initial = HospitalState(start(ctx.known_map))
+    return HospitalStack(ctx.params, perception, cast(LocalizationComponent, localizer), initial)

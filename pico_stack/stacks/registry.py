@@ -40,12 +40,21 @@ __all__ = [
 ENTRY_POINT_GROUP = "pico_stack.components"
 
 #: The kinds of component a stack is built from.
-KINDS = ("stack", "perception", "monitor", "strategy", "control")
+KINDS = ("stack", "perception", "localization", "monitor", "strategy", "control")
 
 #: Built-in components: kind → name → import path. Names are stable (logs refer to them).
 BUILTIN_COMPONENTS: Mapping[str, Mapping[str, str]] = {
-    "stack": {"escape": "pico_stack.stacks.build:build_escape_stack"},
-    "perception": {"split_merge": "pico_stack.stacks.components:split_merge_perception"},
+    "stack": {
+        "escape": "pico_stack.stacks.build:build_escape_stack",
+        "hospital": "pico_stack.stacks.build:build_hospital_stack",
+    },
+    "perception": {
+        "split_merge": "pico_stack.stacks.components:split_merge_perception",
+        "split_merge_hospital": "pico_stack.stacks.components:hospital_perception",
+    },
+    "localization": {
+        "particle_filter": "pico_stack.stacks.components:particle_filter_localization"
+    },
     "monitor": {"escape": "pico_stack.stacks.components:escape_monitor"},
     "strategy": {"escape": "pico_stack.stacks.components:escape_strategy"},
     "control": {"escape": "pico_stack.stacks.components:escape_control"},

@@ -47,7 +47,9 @@ def test_builtins_are_registered_under_stable_names() -> None:
     names = list_components()
     assert names["stack"]["escape"] == "pico_stack.stacks.build:build_escape_stack"
     assert "split_merge" in names["perception"]
-    assert set(names) == {"stack", "perception", "monitor", "strategy", "control"}
+    assert names["stack"]["hospital"] == "pico_stack.stacks.build:build_hospital_stack"
+    assert "particle_filter" in names["localization"]
+    assert set(names) == {"stack", "perception", "localization", "monitor", "strategy", "control"}
     assert resolve_component("perception", "split_merge") is split_merge_perception
 
 
