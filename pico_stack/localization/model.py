@@ -208,7 +208,7 @@ def corner_weights(
     total = int(count.sum())
     best = np.zeros(n * k)
     if total == 0:
-        return best.reshape(n, k).sum(axis=1)
+        return np.zeros(n)
     group = np.repeat(np.arange(n * k), count)  # the (particle, observed) pair of each entry
     offsets = np.cumsum(count) - count
     idx = grid.flat[np.repeat(first - offsets, count) + np.arange(total)]
