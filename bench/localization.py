@@ -11,9 +11,10 @@
   error while the stack drives a scripted route through each hospital (uncertain odometry, a
   closed door, three unknown boxes beside the route), from the first confirmed pose on.
   Targets: 0.10 m and 3°; ``tracking_max_m`` must stay under 0.5 m (no divergence).
-* ``pf_ms_per_update``: mean wall time of one filter run (:func:`run_filter`) at the default
-  particle count, on one core, over the scans of the tracking runs (1000-beam simulator scans).
-  Target: at most 1.5 ms.
+* ``pf_ms_per_update``: mean CPU time of one filter run (:func:`run_filter`, single-threaded
+  numpy) at the default particle count, best of three passes over every fifth scan of the
+  tracking runs (1000-beam simulator scans). CPU rather than wall time, so other processes on a
+  shared machine do not count. Target: at most 1.5 ms.
 
     python bench/localization.py [--json] [--check] [--runs 50] [--skip-timing]
 
@@ -195,10 +196,10 @@ def pf_timing(scans: list[LaserScan], name: str, repeats: int = 3) -> float:
     rng = np.random.default_rng(1)
     best = math.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for obs, fov in inputs:
             run_filter(region, obs, grid, fov, params.localization, rng)
-        best = min(best, (time.perf_counter() - t0) / max(len(inputs), 1) * 1000.0)
+        best = min(best, (time.process_time() - t0) / max(len(inputs), 1) * 1000.0)
     return best
 
 

@@ -205,9 +205,11 @@ class LocalizationParams:
     the edge detection). ``outlier_sigma``: in the certainty, an observed corner whose smallest
     distance to an expected one lies more than this many standard deviations above the mean of
     the others, and more than ``outlier_floor_m``, is an unknown object and neglected (repeated
-    until none is). ``certain_below_m``: the pose is confirmed while the certainty (mean
-    smallest distance, m) is below this; ``lost_above_m``: a confirmed pose is lost again when
-    the certainty rises above this. ``promote_count``:
+    until none is); so is one that does not coincide with any expected corner, farther than
+    ``coincide_m`` from all of them (once the pose has been certain). ``certain_below_m``: the
+    pose is confirmed while the certainty (mean smallest distance, m) is below this;
+    ``lost_above_m``: a confirmed pose is lost again when the certainty rises above this.
+    ``promote_count``:
     an unknown corner seen this many times (while certain) within ``promote_match_m`` of the
     same place is added to the map (wiki, "Object detection"); ``promote_half_angle_rad``: the
     half opening of the cone it is then expected to be seen from (the rules: corners about right
@@ -221,6 +223,7 @@ class LocalizationParams:
     max_corner_range_m: float = _bounded(6.0, gt=0.0)
     outlier_sigma: float = _bounded(1.5, gt=0.0)
     outlier_floor_m: float = _bounded(0.05, ge=0.0)
+    coincide_m: float = _bounded(0.3, gt=0.0)
     certain_below_m: float = _bounded(0.05, gt=0.0)
     lost_above_m: float = _bounded(0.15, gt=0.0)
     promote_count: int = _bounded(15, ge=1)
@@ -242,7 +245,7 @@ class RouteParams:
     waypoints: tuple[float, ...] = ()
     reach_m: float = _bounded(0.15, gt=0.0)
     speed_scale: float = _bounded(0.6, gt=0.0, le=1.0)
-    search_turn_radps: float = _bounded(1.0, ge=0.0)
+    search_turn_radps: float = _bounded(1.2, ge=0.0)
 
 
 def _hospital_perception() -> PerceptionParams:
@@ -261,7 +264,7 @@ class HospitalParams:
 
     perception: PerceptionParams = field(default_factory=_hospital_perception)
     route: RouteParams = field(default_factory=RouteParams)
-    localize_ticks: int = _bounded(40, ge=1)
+    localize_ticks: int = _bounded(15, ge=1)
     turn_ticks: int = _bounded(10, ge=1)
 
 

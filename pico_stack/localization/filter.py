@@ -252,11 +252,15 @@ def certainty(
     grid: CornerGrid,
     fov: FieldOfView,
     params: LocalizationParams,
+    *,
+    coincide_m: float | None = None,
 ) -> Certainty:
     """The certainty measure of the wiki ("Conditions on localization"): for each corner PICO
     sees, put in the map frame at ``pose``, the smallest distance to a corner ``pose`` should see;
-    corners whose distance deviates too much (:func:`inliers`) are unknown objects and left out;
-    the mean of the rest, when at least ``min_corners`` remain."""
+    corners that do not coincide with a known one (farther than ``coincide_m``) or whose distance
+    deviates too much from the others' (:func:`inliers`) are unknown objects and left out; the
+    mean of the rest, when at least ``min_corners`` remain. ``coincide_m`` overrides the
+    parameter of that name (the tracker lifts it while the pose has never been certain)."""
     k = len(observed)
     c, s = math.cos(pose.a), math.sin(pose.a)
     ox, oy = observed.xy[:, 0], observed.xy[:, 1]
@@ -266,7 +270,8 @@ def certainty(
         return Certainty(None, np.zeros(k, dtype=np.bool_), np.full(k, np.inf), in_map)
     ex, ey = grid.px[expect], grid.py[expect]
     d = np.hypot(in_map[:, 0:1] - ex[None], in_map[:, 1:2] - ey[None]).min(axis=1)
-    keep = inliers(d, params.outlier_sigma, params.outlier_floor_m)
+    limit = params.coincide_m if coincide_m is None else coincide_m
+    keep = inliers(d, params.outlier_sigma, params.outlier_floor_m) & (d <= limit)
     value = float(d[keep].mean()) if int(keep.sum()) >= params.min_corners else None
     return Certainty(value, keep, d, in_map)
 

@@ -84,7 +84,8 @@ class CornerGrid:
     """Map corners with a lookup of the ones near a point. Cell ``(i, j)`` covers
     ``[x0 + i c, x0 + (i + 1) c) × [y0 + j c, ...)``; the corners within ``radius`` of cell
     ``q = i * ny + j`` are ``flat[start[q]:start[q + 1]]``, and the last cell (empty) serves
-    every point outside the grid. The other arrays are the corners' fields by index."""
+    every point outside the grid. The other arrays are the corners' fields by index (the cone
+    directions also as separate x and y columns, which gather faster)."""
 
     corners: MapCorners
     radius: float
@@ -101,6 +102,10 @@ class CornerGrid:
     convex: BoolArray
     cone_a: FloatArray
     cone_b: FloatArray
+    cone_ax: FloatArray
+    cone_ay: FloatArray
+    cone_bx: FloatArray
+    cone_by: FloatArray
 
     def cells(self, x: FloatArray, y: FloatArray) -> IntArray:
         """The cell index of map points ``x, y (...)`` (the empty cell outside the grid)."""
@@ -118,7 +123,7 @@ def build_grid(corners: MapCorners, radius: float) -> CornerGrid:
         hi = pts.max(axis=0) + radius
     else:
         lo = hi = np.zeros(2)
-    cell = radius / 2.0
+    cell = radius / 4.0
     nx = max(1, math.ceil(float(hi[0] - lo[0]) / cell))
     ny = max(1, math.ceil(float(hi[1] - lo[1]) / cell))
     rows: list[IntArray] = []
@@ -147,6 +152,10 @@ def build_grid(corners: MapCorners, radius: float) -> CornerGrid:
         convex=corners.convex,
         cone_a=corners.cone_a,
         cone_b=corners.cone_b,
+        cone_ax=readonly(corners.cone_a[:, 0], np.float64),
+        cone_ay=readonly(corners.cone_a[:, 1], np.float64),
+        cone_bx=readonly(corners.cone_b[:, 0], np.float64),
+        cone_by=readonly(corners.cone_b[:, 1], np.float64),
     )
 
 
@@ -193,7 +202,8 @@ def corner_weights(
 
     Every (particle, observed corner) pair is put in the map frame and paired with the corners
     listed for its grid cell (a flat list of pairs, grouped by pair); the terms are computed on
-    that list and the best of each group kept with ``maximum.reduceat``."""
+    that list (after dropping entries beyond the match radius) and the best of each group kept
+    with ``maximum.reduceat``."""
     n = particles.shape[0]
     k = len(observed)
     if k == 0 or n == 0:
@@ -206,44 +216,65 @@ def corner_weights(
     first = grid.start[cell]
     count = grid.start[cell + 1] - first
     total = int(count.sum())
-    best = np.zeros(n * k)
     if total == 0:
         return np.zeros(n)
     group = np.repeat(np.arange(n * k), count)  # the (particle, observed) pair of each entry
     offsets = np.cumsum(count) - count
     idx = grid.flat[np.repeat(first - offsets, count) + np.arange(total)]
-    jj, kk = group // k, group % k
+    jj = group // k
     cj, sj = c[jj], s[jj]
-    ex = grid.px[idx] - mx.ravel()[group]
-    ey = grid.py[idx] - my.ravel()[group]
+    gx, gy = grid.px[idx], grid.py[idx]
+    ex = gx - mx.ravel()[group]
+    ey = gy - my.ravel()[group]
     dx = cj * ex + sj * ey  # the difference in the particle's frame
-    dy = -sj * ex + cj * ey
+    dy = cj * ey - sj * ex
+    d2 = dx * dx + dy * dy
+    # Only entries within the match radius go on (fewer than half of them).
+    near = np.flatnonzero(d2 <= params.match_radius_m * params.match_radius_m)
+    best = np.zeros(n * k)
+    if near.size == 0:
+        return np.zeros(n)
+    group, idx, jj, dx, dy = group[near], idx[near], jj[near], dx[near], dy[near]
+    gx, gy = gx[near], gy[near]
+    kk = group - jj * k
     lx = ox[kk] + dx  # the map corner in the particle's frame
     ly = oy[kk] + dy
     rng = np.sqrt(lx * lx + ly * ly)
-    vx = particles[jj, 0] - grid.px[idx]  # the particle seen from the corner
-    vy = particles[jj, 1] - grid.py[idx]
-    ca, cb = grid.cone_a[idx], grid.cone_b[idx]
+    vx = particles[jj, 0] - gx  # the particle seen from the corner
+    vy = particles[jj, 1] - gy
     mid, half = (fov.angle_min + fov.angle_max) / 2.0, (fov.angle_max - fov.angle_min) / 2.0
     ok = (
-        (dx * dx + dy * dy <= params.match_radius_m * params.match_radius_m)
-        & (rng <= fov.range_m)
+        (rng <= fov.range_m)
         & (lx * math.cos(mid) + ly * math.sin(mid) >= rng * math.cos(half))
-        & (ca[:, 0] * vy - ca[:, 1] * vx >= 0.0)
-        & (vx * cb[:, 1] - vy * cb[:, 0] >= 0.0)
+        & (grid.cone_ax[idx] * vy >= grid.cone_ay[idx] * vx)
+        & (vx * grid.cone_by[idx] >= vy * grid.cone_bx[idx])
     )
-    dphi = np.remainder(
-        grid.orientation[idx] - particles[jj, 2] - observed.orientation[kk] + math.pi, 2 * math.pi
-    )
-    dphi -= math.pi
-    p = (
-        match_term(dx, params.scale_xy_m, params.power)
-        * match_term(dy, params.scale_xy_m, params.power)
-        * match_term(dphi, params.scale_orientation_rad, params.power)
-        * match_term(rng - observed.range_m[kk], params.scale_range_m, params.power)
-    )
+    dphi = grid.orientation[idx] - particles[jj, 2] - observed.orientation[kk]
+    dphi -= (2 * math.pi) * np.round(dphi / (2 * math.pi))
+    p = _product_of_terms(dx, dy, dphi, rng - observed.range_m[kk], params)
     p = np.where(grid.convex[idx] != observed.convex[kk], p * params.type_mismatch_factor, p)
     p = np.where(ok, p, 0.0)
-    has = count > 0
-    best[has] = np.maximum.reduceat(p, offsets[has])
+    # Entries stay grouped by pair: the best of each group with maximum.reduceat.
+    starts = np.flatnonzero(np.concatenate([[True], group[1:] != group[:-1]]))
+    best[group[starts]] = np.maximum.reduceat(p, starts)
     return np.asarray(best.reshape(n, k).sum(axis=1))
+
+
+def _product_of_terms(
+    dx: FloatArray, dy: FloatArray, dphi: FloatArray, drange: FloatArray, params: CornerMatchParams
+) -> FloatArray:
+    """The product of the four :func:`match_term` s (one division when the power is 2)."""
+    if params.power != 2.0:
+        return (
+            match_term(dx, params.scale_xy_m, params.power)
+            * match_term(dy, params.scale_xy_m, params.power)
+            * match_term(dphi, params.scale_orientation_rad, params.power)
+            * match_term(drange, params.scale_range_m, params.power)
+        )
+    ixy = 1.0 / (params.scale_xy_m * params.scale_xy_m)
+    iphi = 1.0 / (params.scale_orientation_rad * params.scale_orientation_rad)
+    irange = 1.0 / (params.scale_range_m * params.scale_range_m)
+    den = (1.0 + dx * dx * ixy) * (1.0 + dy * dy * ixy)
+    den *= 1.0 + dphi * dphi * iphi
+    den *= 1.0 + drange * drange * irange
+    return np.asarray(1.0 / den)

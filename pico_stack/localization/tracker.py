@@ -10,9 +10,11 @@ Per tick, :meth:`ParticleFilterLocalization.step`:
 2. with a new scan showing at least ``min_corners`` corners, runs the filter
    (:func:`~pico_stack.localization.filter.run_filter`) in the sampling region and takes the
    mean of the survivors as the estimate;
-3. computes the certainty at the estimate; with fewer than ``min_corners`` corners left it is
-   not computed and the region keeps its size while it moves with odometry, otherwise the
-   certainty sets the next region (an ellipse stretched along the drift);
+3. computes the certainty at the estimate (a corner farther than ``coincide_m`` from every
+   expected one counts as unknown only once a first certainty exists); with fewer than
+   ``min_corners`` corners left it is not computed and the region keeps its size while it
+   moves with odometry, otherwise the certainty sets the next region (an ellipse stretched
+   along the drift);
 4. while certain, counts the corners the certainty rejected (unknown objects) at their map
    position; a corner counted ``promote_count`` times is added to the map the filter uses.
 
@@ -146,7 +148,9 @@ class ParticleFilterLocalization:
         predicted = state.estimate
         result = run_filter(state.region, observed, state.grid, fov, p, self.rng)
         estimate = result.estimate
-        cert = certainty(estimate, observed, state.grid, fov, p)
+        # Before a first certainty the estimate may be far off, so every corner counts.
+        coincide = p.coincide_m if state.certainty_m is not None else math.inf
+        cert = certainty(estimate, observed, state.grid, fov, p, coincide_m=coincide)
         state = dataclasses.replace(
             state,
             estimate=estimate,

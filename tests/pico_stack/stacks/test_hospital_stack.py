@@ -94,5 +94,5 @@ def test_it_turns_on_the_spot_while_it_sees_too_few_corners() -> None:
     assert trace.fsm is not None
     assert trace.fsm.state == "LOCALIZATION_FAILED"
     assert trace.fsm.event == "too_few_corners"
-    assert command.va == pytest.approx(1.0)
+    assert command.va == pytest.approx(1.2)
     assert trace.pose is None
