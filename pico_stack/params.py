@@ -206,7 +206,7 @@ class LocalizationParams:
     distance to an expected one lies more than this many standard deviations above the mean of
     the others, and more than ``outlier_floor_m``, is an unknown object and neglected (repeated
     until none is); so is one that does not coincide with any expected corner, farther than
-    ``coincide_m`` from all of them (once the pose has been certain). ``certain_below_m``: the
+    ``coincide_m`` from all of them (once the pose has been confirmed). ``certain_below_m``: the
     pose is confirmed while the certainty (mean smallest distance, m) is below this;
     ``lost_above_m``: a confirmed pose is lost again when the certainty rises above this.
     ``promote_count``:

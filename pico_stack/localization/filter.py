@@ -260,7 +260,7 @@ def certainty(
     corners that do not coincide with a known one (farther than ``coincide_m``) or whose distance
     deviates too much from the others' (:func:`inliers`) are unknown objects and left out; the
     mean of the rest, when at least ``min_corners`` remain. ``coincide_m`` overrides the
-    parameter of that name (the tracker lifts it while the pose has never been certain)."""
+    parameter of that name (the tracker lifts it until the pose has been confirmed once)."""
     k = len(observed)
     c, s = math.cos(pose.a), math.sin(pose.a)
     ox, oy = observed.xy[:, 0], observed.xy[:, 1]

@@ -11,7 +11,7 @@ Per tick, :meth:`ParticleFilterLocalization.step`:
    (:func:`~pico_stack.localization.filter.run_filter`) in the sampling region and takes the
    mean of the survivors as the estimate;
 3. computes the certainty at the estimate (a corner farther than ``coincide_m`` from every
-   expected one counts as unknown only once a first certainty exists); with fewer than
+   expected one counts as unknown only once the position has been confirmed); with fewer than
    ``min_corners`` corners left it is not computed and the region keeps its size while it
    moves with odometry, otherwise the certainty sets the next region (an ellipse stretched
    along the drift);
@@ -77,7 +77,8 @@ class LocalizationState:
     """What the localization remembers. ``estimate`` is ``None`` until the first run;
     ``certainty_m`` is the last computed certainty (``None`` before one could be computed);
     ``region`` where the next run samples; ``last`` the newest filter run of this state (for
-    plots) and ``observed_in_map (K, 2)`` the corners it used; ``promoted`` the map corners added
+    plots) and ``observed_in_map (K, 2)`` the corners it used; ``was_confirmed`` whether the
+    position has ever been confirmed; ``promoted`` the map corners added
     from unknown objects, ``candidates`` the ones being counted."""
 
     region: SamplingRegion
@@ -89,6 +90,7 @@ class LocalizationState:
     observed_in_map: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
     observed: Observed | None = None
     runs: int = 0
+    was_confirmed: bool = False
     promoted: int = 0
     candidates: tuple[Candidate, ...] = ()
 
@@ -148,8 +150,8 @@ class ParticleFilterLocalization:
         predicted = state.estimate
         result = run_filter(state.region, observed, state.grid, fov, p, self.rng)
         estimate = result.estimate
-        # Before a first certainty the estimate may be far off, so every corner counts.
-        coincide = p.coincide_m if state.certainty_m is not None else math.inf
+        # Until the pose has been confirmed once it may be far off, so every corner counts.
+        coincide = p.coincide_m if state.was_confirmed else math.inf
         cert = certainty(estimate, observed, state.grid, fov, p, coincide_m=coincide)
         state = dataclasses.replace(
             state,
@@ -170,6 +172,7 @@ class ParticleFilterLocalization:
             state,
             certainty_m=cert.value_m,
             region=next_region(estimate, cert.value_m, correction, p.sampling),
+            was_confirmed=state.was_confirmed or cert.value_m < p.certain_below_m,
         )
         if state.confirmed(p):
             outliers = ~cert.inliers
