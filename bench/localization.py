@@ -2,9 +2,9 @@
 
 * ``convergence_rate``: share of seeded runs on both bundled hospitals (``--runs`` per map) in
   which global localization from an unknown pose anywhere in the start area has converged after
-  3 s of simulated time, standing still: the position confirmed (certainty under
-  ``localization.certain_below_m``) and the estimate within 5 cm and 2° of the simulator's ground
-  truth. hospital2020 keeps its scenario's unknown objects (a box and a person in the corridor);
+  3 s of simulated time, with no route (PICO only turns on the spot in LOCALIZATION FAILED):
+  the position confirmed (certainty under ``localization.certain_below_m``) and the estimate
+  within 5 cm and 2° of the simulator's ground truth. hospital2020 keeps its scenario's unknown objects (a box and a person in the corridor);
   hospital2019 has a fixed start in its scenario, so a 1 × 1 m start area around it is used.
   Target: at least 0.95.
 * ``tracking_p95_m`` / ``tracking_p95_heading_deg``: 95th percentile of the position and heading
@@ -12,11 +12,12 @@
   closed door, three unknown boxes beside the route), from the first confirmed pose on.
   Targets: 0.10 m and 3°; ``tracking_max_m`` must stay under 0.5 m (no divergence).
 * ``pf_ms_per_update``: mean CPU time of one filter run (:func:`run_filter`, single-threaded
-  numpy) at the default particle count, best of three passes over every fifth scan of the
-  tracking runs (1000-beam simulator scans). CPU rather than wall time, so other processes on a
-  shared machine do not count. Target: at most 1.5 ms.
+  numpy) at the default particle count, best of three passes over every fifth scan of each
+  tracking run (1000-beam simulator scans) against its own map, averaged over the maps. CPU
+  rather than wall time, so other processes on a shared machine do not count. Target: at most
+  1.5 ms.
 
-    python bench/localization.py [--json] [--check] [--runs 50] [--skip-timing]
+    python bench/localization.py [--json] [--check] [--runs 50] [--skip-timing] [--maps A,B]
 
 ``--check`` exits 1 when a target is missed.
 """
@@ -213,8 +214,16 @@ def main() -> int:
     parser.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
     parser.add_argument("--runs", type=int, default=50, help="convergence runs per map")
     parser.add_argument("--skip-timing", action="store_true", help="no tracking or timing")
+    parser.add_argument(
+        "--maps", default="hospital2020,hospital2019", help="comma-separated bundled hospitals"
+    )
     args = parser.parse_args()
-    names = ("hospital2020", "hospital2019")
+    names = tuple(n for n in args.maps.split(",") if n)
+    unknown = sorted(set(names) - set(ROUTES))
+    if unknown or not names or args.runs < 1:
+        what = f"unknown map {unknown[0]!r}" if unknown else "need at least one map and run"
+        print(f"bench/localization.py: {what}", file=sys.stderr)
+        return 2
     conv = {name: convergence(name, args.runs) for name in names}
     all_conv = [ok for name in names for ok in conv[name]]
     result: dict[str, object] = {
@@ -227,15 +236,15 @@ def main() -> int:
     if not args.skip_timing:
         pos: list[float] = []
         head: list[float] = []
-        scans: list[LaserScan] = []
         done = {}
+        cost: list[float] = []
         for name in names:
             p, h, s, ok = tracking(name)
             pos += p
             head += h
-            scans += s[::5]
             done[name] = ok
-        ms = pf_timing(scans, "hospital2020")
+            cost.append(pf_timing(s[::5], name))
+        ms = float(np.mean(cost))
         p95, p95_deg = _p95(pos), math.degrees(_p95(head))
         worst = max(pos) if pos else math.inf
         result.update(
