@@ -4,8 +4,9 @@
   which global localization from an unknown pose anywhere in the start area has converged after
   3 s of simulated time, with no route (PICO only turns on the spot in LOCALIZATION FAILED):
   the position confirmed (certainty under ``localization.certain_below_m``) and the estimate
-  within 5 cm and 2° of the simulator's ground truth. hospital2020 keeps its scenario's unknown objects (a box and a person in the corridor);
-  hospital2019 has a fixed start in its scenario, so a 1 × 1 m start area around it is used.
+  within 5 cm and 2° of the simulator's ground truth. hospital2020 keeps its scenario's unknown
+  objects (a box and a person in the corridor); hospital2019 has a fixed start in its scenario,
+  so a 1 × 1 m start area around it is used.
   Target: at least 0.95.
 * ``tracking_p95_m`` / ``tracking_p95_heading_deg``: 95th percentile of the position and heading
   error while the stack drives a scripted route through each hospital (uncertain odometry, a

@@ -249,15 +249,18 @@ class RouteParams:
 
 
 def _hospital_perception() -> PerceptionParams:
-    return PerceptionParams(min_line_length=10)
+    return PerceptionParams(min_line_length=5)
 
 
 @dataclass(frozen=True, slots=True)
 class HospitalParams:
     """What only the hospital stack uses. ``perception``: its own line and edge detection, the
-    escape room's except ``MIN_LINE_LENGTH`` 10 points (our choice: the 0.2 m wall ends and
-    door posts of the hospitals span about 16 beams at 3 m, and without them a corridor shows
-    too few corners). ``route``: the scripted route that stands in for the planner.
+    escape room's except ``MIN_LINE_LENGTH`` 5 points (our choice: the 0.2 m wall ends and door
+    posts of the hospitals span about 16 beams at 3 m and a few at 5 m, and without them a
+    corridor shows too few corners; in the seeded global localization runs of
+    ``bench/localization.py``, 10 and 5 points converged in 0.72 and 0.82 of the hospital2019
+    runs, and in all of hospital2020's). ``route``: the scripted route that stands in for the
+    planner.
     ``localize_ticks``: ticks in LOCALIZATION without a confirmed position before PICO goes to
     LOCALIZATION FAILED (the wiki's threshold on "how many iterations PICO has made in finding its
     position"); ``turn_ticks``: how long its "small rotation" lasts there. Our numbers."""

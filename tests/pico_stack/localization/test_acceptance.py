@@ -5,7 +5,7 @@ Slow: fifty to a hundred simulated runs.
 
 hospital2019 does not reach the target yet: its start (a 1 × 1 m area around the scenario's fixed
 start at the bottom of the corridor) shows fewer than three corners at once over most headings,
-and the filter needs three (measured: 0.72 of 50 runs, combined 0.86). The combined test is a
+and the filter needs three (measured: 0.82 of 50 runs, combined 0.91). The combined test is a
 strict expected failure, so it fails as soon as the target is met and the mark must go.
 """
 
@@ -43,7 +43,7 @@ def test_global_localization_converges_in_three_seconds_in_hospital2020() -> Non
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    strict=True, reason="hospital2019's corridor start shows too few corners (0.72 measured)"
+    strict=True, reason="hospital2019's corridor start shows too few corners (0.82 measured)"
 )
 def test_global_localization_converges_in_three_seconds_in_both_hospitals() -> None:
     figures = _figures()
