@@ -32,6 +32,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from pico_stack.frames import readonly
 from pico_stack.geometry import Pose2
 from pico_stack.localization.model import (
     CornerGrid,
@@ -80,9 +81,13 @@ class SamplingRegion:
     heading_half_rad: float = math.pi
     polygon: FloatArray | None = None
 
+    def __post_init__(self) -> None:
+        if self.polygon is not None:
+            object.__setattr__(self, "polygon", readonly(self.polygon, np.float64).reshape(-1, 2))
+
     @classmethod
     def area(cls, polygon: FloatArray) -> SamplingRegion:
-        return cls("polygon", polygon=np.asarray(polygon, dtype=np.float64).reshape(-1, 2))
+        return cls("polygon", polygon=polygon)
 
     def moved_to(self, center: Pose2) -> SamplingRegion:
         """The same region around ``center`` (an ellipse only; a polygon stays where it is)."""

@@ -2,17 +2,19 @@
 observed corners × nearby map corners.
 
 From the group 6, Mobile Robot Control 2020 wiki ("Feature based sensor model"): for every particle
-the known map corners are put into the particle's frame and those outside the LRF's range and
-field of view are dropped; then, for each corner PICO observes and each corner the particle should
-observe, a probability is the product of the inverse powers of the differences in x, y,
-orientation and distance, multiplied by a small number when a convex corner meets a concave one.
-The highest probability per observed corner is kept, and their sum is the particle's probability.
-We also drop a map corner the particle could not see as a corner at all (from outside its viewing
-cone, :mod:`pico_stack.perception.map_corners`), and one farther than ``match_radius_m`` from the
-observed corner, so each observed corner is compared with only the map corners around it: a grid
-over the map lists, per cell, the corners within that radius of the cell. The field-of-view test
-is the dot product of a corner's direction with the middle of the field of view against the cosine
-of its half-width (the same test as comparing the bearing with both limits).
+the known map corners are put into the particle's frame and those outside the LRF's range and field
+of view are dropped; then, for each corner PICO observes and each corner the particle should
+observe, a probability is the product of the inverse powers of the differences in x, y, orientation
+and distance, multiplied by a small number when a convex corner meets a concave one. The highest
+probability per observed corner is kept, and their sum is the particle's probability. We also drop a
+map corner the particle could not see as a corner at all (from outside its viewing cone,
+:mod:`pico_stack.perception.map_corners`), and one farther than ``match_radius_m`` from the observed
+corner, so each observed corner is compared with only the map corners around it: a grid over the map
+lists, per cell, the corners within that radius of the cell. Weights stay in linear space: each is a
+sum of products of four factors in ``(0, 1]``, which cannot underflow, so logarithms would buy
+nothing. The field-of-view test is the dot product of a corner's direction with the middle of the
+field of view against the cosine of its half-width (the same test as comparing the bearing with both
+limits).
 """
 
 from __future__ import annotations

@@ -60,6 +60,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+#: How many unknown corners are counted at most (the most often seen are kept).
+MAX_CANDIDATES = 256
+
 
 @dataclass(frozen=True, slots=True)
 class Candidate:
@@ -234,8 +237,8 @@ def count_unknown(
         )
     ready = [c for c in cands if c.count >= params.promote_count]
     waiting = tuple(c for c in cands if c.count < params.promote_count)
-    if len(waiting) > 4 * params.particles:  # bounded memory: forget the rarest
-        waiting = tuple(sorted(waiting, key=lambda c: -c.count)[: 4 * params.particles])
+    if len(waiting) > MAX_CANDIDATES:  # bounded memory: forget the rarest
+        waiting = tuple(sorted(waiting, key=lambda c: -c.count)[:MAX_CANDIDATES])
     if not ready:
         return dataclasses.replace(state, candidates=waiting)
     h = params.promote_half_angle_rad
