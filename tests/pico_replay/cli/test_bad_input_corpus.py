@@ -673,9 +673,7 @@ def _run_process(case: Case, argv: list[str], corpus: Corpus, places: dict[str, 
     if case.run == "signal":
         assert case.wait_for is not None
         assert case.signum is not None
-        trigger = Path(
-            case.wait_for.format(**places, tmpdir=tempfile.gettempdir(), pid=proc.pid)
-        )
+        trigger = Path(case.wait_for.format(**places, tmpdir=tempfile.gettempdir(), pid=proc.pid))
         deadline = time.monotonic() + 120
         while not trigger.exists() and time.monotonic() < deadline:
             assert proc.poll() is None, "the command ended before it could be signalled"

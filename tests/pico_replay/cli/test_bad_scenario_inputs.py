@@ -106,17 +106,37 @@ def test_record_and_golden_add_refuse_a_duration_that_is_not_positive(
     assert not suite.exists(), "nothing is written"
 
 
-def test_record_of_a_hospital_scenario_needs_a_stack(tmp_path: Path) -> None:
+def _without_hospital() -> Registry:
+    """The built-in registry as it was before a hospital stack existed."""
+    stacks = {k: v for k, v in BUILTIN_COMPONENTS["stack"].items() if k != "hospital"}
+    return Registry(builtins={**BUILTIN_COMPONENTS, "stack": stacks}, entry_point_source=list)
+
+
+def test_a_hospital_scenario_records_with_the_hospital_stack(tmp_path: Path) -> None:
+    out = tmp_path / "run.mcap"
+    result = runner.invoke(app, ["record", str(HOSPITAL), "-o", str(out), "--duration", "0.2"])
+    assert result.exit_code == 0, result.output
+    info = runner.invoke(app, ["info", str(out), "--json"])
+    assert json.loads(info.stdout)["stack"]["stack"] == "hospital"
+    escape = tmp_path / "escape.mcap"
+    result = runner.invoke(
+        app,
+        ["record", str(HOSPITAL), "-o", str(escape), "--duration", "0.2", "--stack", "escape"],
+    )
+    assert result.exit_code == 0, result.output
+    info = runner.invoke(app, ["info", str(escape), "--json"])
+    assert json.loads(info.stdout)["stack"]["stack"] == "escape"
+
+
+def test_a_mission_without_a_stack_is_refused_not_run_with_another(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("pico_replay.record.default_registry", _without_hospital)
     out = tmp_path / "run.mcap"
     result = runner.invoke(app, ["record", str(HOSPITAL), "-o", str(out), "--duration", "0.2"])
     assert result.exit_code == 2
     assert one_error_line(result) == f"error: {HOSPITAL}: {NO_STACK}"
     assert not out.exists()
-    result = runner.invoke(
-        app,
-        ["record", str(HOSPITAL), "-o", str(out), "--duration", "0.2", "--stack", "escape"],
-    )
-    assert result.exit_code == 0, result.output
     suite = tmp_path / "suite"
     refused = runner.invoke(app, ["golden", "add", str(HOSPITAL), str(suite), "--duration", "0.2"])
     assert refused.exit_code == 2
@@ -128,28 +148,27 @@ def test_record_of_a_hospital_scenario_needs_a_stack(tmp_path: Path) -> None:
     )
     assert added.exit_code == 0, added.output
     assert (suite / "hospital2019.mcap").is_file()
+    checked = runner.invoke(app, ["map", "check", str(HOSPITAL)])
+    assert checked.exit_code == 0, checked.output
+    assert checked.stderr.splitlines() == [
+        f"warning: {HOSPITAL}: {NO_STACK} (checked with --stack escape)"
+    ]
 
 
 def test_a_registered_mission_stack_is_used_by_name() -> None:
     scenario = read_scenario(HOSPITAL)
-    empty = Registry(entry_point_source=list)
+    empty = _without_hospital()
     with pytest.raises(MissionStackError, match="has no stack of its own yet"):
         stack_for(scenario, registry=empty)
     assert stack_for(scenario, "escape", registry=empty) == "escape"
-    stacks = {**BUILTIN_COMPONENTS["stack"], "hospital": "pico_stack.stacks.build:build_stack"}
-    with_hospital = Registry(
-        builtins={**BUILTIN_COMPONENTS, "stack": stacks}, entry_point_source=list
-    )
-    assert stack_for(scenario, registry=with_hospital) == "hospital"
+    assert stack_for(scenario) == "hospital"
     assert stack_for(read_scenario(ESCAPE), registry=empty) == "escape"
 
 
-def test_map_check_warns_about_a_mission_without_a_stack() -> None:
+def test_map_check_of_a_hospital_scenario_uses_its_stack() -> None:
     result = runner.invoke(app, ["map", "check", str(HOSPITAL)])
     assert result.exit_code == 0, result.output
-    assert result.stderr.splitlines() == [
-        f"warning: {HOSPITAL}: {NO_STACK} (checked with --stack escape)"
-    ]
+    assert result.stderr == ""
     quiet = runner.invoke(app, ["map", "check", str(HOSPITAL), "--stack", "escape"])
     assert quiet.exit_code == 0
     assert quiet.stderr == ""

@@ -157,8 +157,29 @@ def corners_of(lines: list[Line]) -> list[Corner]:
         robot_side = side_of(robot, first.begin, first.end)
         far_end_side = side_of(second.end, first.begin, first.end)
         concave = (robot_side > 0.0) == (far_end_side > 0.0)
-        out.append(Corner(first.end_index, first.end, not concave, (i, i + 1)))
+        out.append(
+            Corner(
+                first.end_index,
+                first.end,
+                not concave,
+                (i, i + 1),
+                free_side_bisector(first.begin, first.end, second.end, concave),
+            )
+        )
     return out
+
+
+def free_side_bisector(a: Vec2, corner: Vec2, b: Vec2, concave: bool) -> float:
+    """The corner's orientation: the bearing, seen from the corner, of the half-way direction
+    between its two walls (towards ``a`` and towards ``b``) for an inside corner, where the free
+    space lies between the walls; the opposite direction for an outside corner, whose free space
+    lies away from both."""
+    towards_a = math.atan2(a[1] - corner[1], a[0] - corner[0])
+    towards_b = math.atan2(b[1] - corner[1], b[0] - corner[0])
+    halfway = towards_a + math.remainder(towards_b - towards_a, 2 * math.pi) / 2
+    if not concave:
+        halfway += math.pi
+    return math.remainder(halfway, 2 * math.pi)
 
 
 def bearing(p: Vec2) -> float:
