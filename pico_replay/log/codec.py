@@ -41,10 +41,12 @@ from pico_stack.frames import (
     Trace,
 )
 from pico_stack.geometry import Pose2
+from pico_stack.timing import StepTiming
 
 __all__ = [
     "EncodedMessage",
     "decode_group",
+    "decode_timing",
     "encode_messages",
     "encode_record",
     "ns_from_stamp",
@@ -317,13 +319,50 @@ def decode_group(messages: Sequence[tuple[str, bytes | memoryview]]) -> TickReco
     if schema.GROUND_TRUTH in by_topic:
         x, y = _decode_pose_stamped_xy(by_topic[schema.GROUND_TRUTH])
         ground_truth = Pose2(x, y, t.ground_truth_yaw)
+    timing = decode_timing(by_topic[schema.TIMING]) if schema.TIMING in by_topic else None
     return TickRecord(
         tick=Tick(index, t_ns, laser, odom),
         command=command,
         trace=Trace(pose=pose, fsm=fsm, links=links, debug=debug),
         ground_truth=ground_truth,
         events=tuple(events),
+        timing=timing,
     )
+
+
+def decode_timing(data: bytes | memoryview) -> StepTiming:
+    """Decode one ``/stack/timing`` message (the inverse of :func:`_timing_body`)."""
+    if not _is_le(data):
+        m = _deserialize(data, "pico_msgs/msg/StackTiming")
+        if len(m.components) != len(m.component_ns):
+            raise ValueError("a StackTiming has as many components as times")
+        return StepTiming(
+            int(m.total_ns),
+            tuple((str(n), int(v)) for n, v in zip(m.components, m.component_ns, strict=True)),
+            int(m.cost_ns),
+        )
+    body = bytes(data[4:])  # offsets below are relative to the CDR body
+    (total,) = _I64.unpack_from(body, 8)
+    (count,) = _U32.unpack_from(body, 16)
+    offset = 20
+    names = []
+    for _ in range(count):
+        name, offset = _read_string(body, offset, offset)
+        names.append(name)
+    offset += -offset % 4
+    (n,) = _U32.unpack_from(body, offset)
+    offset += 4
+    if n != count:
+        raise ValueError("a StackTiming has as many components as times")
+    if n:
+        offset += -offset % 8
+    values = struct.unpack_from(f"<{n}q", body, offset)
+    offset += 8 * n
+    offset += -offset % 8
+    (cost,) = _I64.unpack_from(body, offset)
+    if offset + 8 != len(body):
+        raise ValueError("trailing bytes after a StackTiming")
+    return StepTiming(total, tuple(zip(names, values, strict=True)), cost)
 
 
 # -- fixed-layout decoders ------------------------------------------------------------------------
@@ -336,6 +375,7 @@ def decode_group(messages: Sequence[tuple[str, bytes | memoryview]]) -> TickReco
 
 _CDR_LE: Final = b"\x00\x01"
 _U32: Final = struct.Struct("<I")
+_I64: Final = struct.Struct("<q")
 _F64X2: Final = struct.Struct("<2d")
 _TWIST: Final = struct.Struct("<6d")
 _TICK: Final = struct.Struct("<QiI?3xiI4x4d?3xiI4x5d")
@@ -651,6 +691,33 @@ def _f8(array: NDArray[Any]) -> bytes:
     return np.ascontiguousarray(array, dtype=_F8).tobytes()
 
 
+@functools.lru_cache(maxsize=64)
+def _timing_names(names: tuple[str, ...]) -> tuple[bytes, int]:
+    """The ``components`` sequence of a pico_msgs/StackTiming (it starts at relative offset 16,
+    after the stamp and total_ns) and the relative offset after it (names repeat every tick)."""
+    out, offset = _U32.pack(len(names)), 20
+    for name in names:
+        part, offset = _cdr_string(name, offset)
+        out += part
+    return out, offset
+
+
+def _timing_body(timing: StepTiming) -> bytes:
+    """A pico_msgs/StackTiming after its stamp."""
+    components = timing.components
+    names, offset = _timing_names(tuple(name for name, _ in components))
+    n = len(components)
+    pad = -offset % 4
+    parts = [_I64.pack(timing.total_ns), names, bytes(pad), _U32.pack(n)]
+    offset += pad + 4
+    if n:
+        pad = -offset % 8
+        parts += [bytes(pad), struct.pack(f"<{n}q", *(ns for _, ns in components))]
+        offset += pad + 8 * n
+    parts += [bytes(-offset % 8), _I64.pack(timing.cost_ns)]
+    return b"".join(parts)
+
+
 def _event_body(event: SimEvent) -> bytes:
     kind, offset = _cdr_string(event.kind.value, 8)
     detail, _ = _cdr_string(event.detail, offset)
@@ -672,6 +739,7 @@ _TOPICS: Final = tuple(schema.TOPIC_TYPES)
     _S_DEBUG,
     _S_GROUND_TRUTH,
     _S_EVENTS,
+    _S_TIMING,
 ) = (
     _TOPICS.index(topic)
     for topic in (
@@ -687,6 +755,7 @@ _TOPICS: Final = tuple(schema.TOPIC_TYPES)
         schema.DEBUG,
         schema.GROUND_TRUTH,
         schema.EVENTS,
+        schema.TIMING,
     )
 )
 #: A channel as a packer uses it: its id and its message index in the open chunk (flat
@@ -890,6 +959,13 @@ class TickPacker:
             stamp = event.t_ns
             body = _HEAD_TIME.pack(_CDR_HEAD, *divmod(stamp, _NS_PER_S)) + _event_body(event)
             self._bytes(_S_EVENTS, sequence, log_time, stamp if stamp > 0 else 0, body, chunk)
+        timing = record.timing
+        if timing is not None:
+            channel, entries, _ = slots[_S_TIMING] or self._new(_S_TIMING)
+            entries += (log_time, len(chunk))
+            body = _timing_body(timing)
+            chunk += _STAMPED.pack(_OP_MESSAGE, _STAMPED_LENGTH + len(body), channel, head_stamp)
+            chunk += body
 
     def _bytes(
         self,

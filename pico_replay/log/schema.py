@@ -38,6 +38,7 @@ __all__ = [
     "REQUIRED_TOPICS",
     "SPEAK",
     "TICK",
+    "TIMING",
     "TOPIC_TYPES",
     "msgdef",
     "typestore",
@@ -55,6 +56,7 @@ LINKS: Final = "/stack/links"
 DEBUG: Final = "/stack/debug/geometry"
 GROUND_TRUTH: Final = "/sim/ground_truth"
 EVENTS: Final = "/sim/events"
+TIMING: Final = "/stack/timing"
 
 LASER_FRAME: Final = "/pico/laser"
 ODOM_FRAME: Final = "odomframe"
@@ -74,6 +76,7 @@ TOPIC_TYPES: Final = MappingProxyType(
         DEBUG: "pico_msgs/msg/DebugGeometry",
         GROUND_TRUTH: "geometry_msgs/msg/PoseStamped",
         EVENTS: "pico_msgs/msg/SimEvent",
+        TIMING: "pico_msgs/msg/StackTiming",
     }
 )
 
@@ -87,6 +90,7 @@ OWN_TYPES: Final = (
     "pico_msgs/msg/LinkCosts",
     "pico_msgs/msg/DebugGeometry",
     "pico_msgs/msg/SimEvent",
+    "pico_msgs/msg/StackTiming",
 )
 
 

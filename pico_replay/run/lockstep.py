@@ -24,16 +24,26 @@ as reached when the stack ``speak``s while the robot centre is inside the square
 *next* cabinet of ``Scenario.cabinet_order`` (side = the front's length, adjacent to the front)
 and its heading is within ±0.3 rad of facing the cabinet; the pose is the true pose of the cycle
 that receives the sentence. The driver never sleeps and never reads the wall clock.
+
+Compute time. Under a compute-time model other than ``none`` (:mod:`pico_replay.run.compute`) a
+step that starts at ``t`` costs ``c`` ns of simulated time: the simulator keeps running meanwhile
+with the last command held, the tick's command reaches it at the first cycle after ``t + c``, and
+the next tick starts as ``emc::Rate`` would start it (late, when ``c`` exceeds the loop period).
+Sensor messages published during the step are read by the next tick. A stack that reports its
+timing (:class:`pico_stack.timing.TimedStack`) gets it into each record, with the charged cost;
+``measured`` needs one.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
+from pico_replay.run.compute import ComputeCost, RateSchedule
 from pico_replay.run.records import EventKind, Outcome, SimEvent, Stack, TickRecord
 from pico_replay.sim.config import NS_PER_S, SimConfig, cycle_time_ns
 from pico_replay.sim.simulator import SimOutput, SimStreams, reset, step
@@ -41,6 +51,7 @@ from pico_replay.sim.world import World, build_world
 from pico_stack.frames import Command, LaserScan, Odometry, Tick
 from pico_stack.geometry import Pose2, wrap
 from pico_stack.maps.model import Cabinet, MissionKind, Scenario
+from pico_stack.timing import StepTiming
 
 __all__ = [
     "HEADING_TOLERANCE_RAD",
@@ -125,11 +136,13 @@ def simulate(
     stop_on_collision: bool | None = None,
     on_tick: Callable[[TickRecord], None] | None = None,
     config: SimConfig | None = None,
+    compute: ComputeCost | None = None,
 ) -> SimRun:
     """Run ``stack`` against ``scenario`` in lockstep with the simulator.
 
     ``seed`` is the run's root seed (default ``scenario.seed``); the start pose depends on the
     scenario seed only. ``on_tick`` is called with every record before it is yielded.
+    ``compute`` is the compute-time model (default: steps are free).
     Raises :class:`~pico_replay.errors.SimError` when the scenario cannot be simulated."""
     world = build_world(scenario, config)
     run = SimRun(iter(()), world)
@@ -142,6 +155,7 @@ def simulate(
         duration_s=duration_s,
         stop_on_collision=stop_on_collision,
         on_tick=on_tick,
+        compute=compute or ComputeCost(),
     )
     return run
 
@@ -156,6 +170,7 @@ def _drive(
     duration_s: float | None,
     stop_on_collision: bool | None,
     on_tick: Callable[[TickRecord], None] | None,
+    compute: ComputeCost,
 ) -> Iterator[TickRecord]:
     hz = world.config.cycle_hz
     limit_ns = round(scenario.time_limit_s * NS_PER_S)
@@ -179,23 +194,40 @@ def _drive(
     index = 0
     reason = "time_limit"
     end_t_ns = end_ns
-    while True:
-        t_ns = tick_time_ns(index, scenario.loop_hz)
-        if t_ns >= end_ns:
-            break
-        while cycle_time_ns(state.cycle + 1, hz) <= t_ns:
+    schedule = RateSchedule(scenario.loop_hz)
+    t_ns = 0
+
+    def advance(until_ns: int) -> None:
+        """Run the cycles up to ``until_ns``; the first one takes what the stack sent."""
+        nonlocal state, out, laser, odom, pending
+        while cycle_time_ns(state.cycle + 1, hz) <= until_ns:
             state, out = step(world, state, pending.command, streams)
             pending = _Pending()
             laser, odom = out.laser, out.odom
             events.extend(out.events)
             if hospital and out.spoken is not None:
                 events.extend(_score_cabinet(scenario, cabinets, visited, out))
+
+    while True:
+        if t_ns >= end_ns:
+            break
+        advance(t_ns)
+        ground_truth, seen = state.pose, tuple(events)
+        events = []
         tick = Tick(index, t_ns, laser, odom)
         laser = odom = None
         command, trace = stack.step(tick)
+        timing = getattr(stack, "last_timing", None)
+        timing = timing if isinstance(timing, StepTiming) else None
+        cost_ns = 0 if compute.free else compute.cost_ns(index, timing)
+        if timing is not None and cost_ns:
+            timing = dataclasses.replace(timing, cost_ns=cost_ns)
+        if cost_ns:
+            # The world goes on while the stack computes, the last command held; this tick's
+            # command lands at the first cycle after t + cost.
+            advance(t_ns + cost_ns)  # (its events and messages are the next tick's)
         pending = pending.add(command)
-        record = TickRecord(tick, command, trace, state.pose, tuple(events))
-        events = []
+        record = TickRecord(tick, command, trace, ground_truth, seen, timing)
 
         done: str | None = None
         for event in record.events:
@@ -212,14 +244,11 @@ def _drive(
             ):
                 done, end_t_ns = "mission_complete", event.t_ns
         index += 1
-        next_t = tick_time_ns(index, scenario.loop_hz)
-        if done is None and next_t >= end_ns and end_ns == limit_ns:
-            record = TickRecord(
-                tick,
-                command,
-                trace,
-                state.pose,
-                (*record.events, SimEvent(limit_ns, EventKind.time_limit, "time limit")),
+        t_ns = schedule.after(cost_ns)
+        if done is None and t_ns >= end_ns and end_ns == limit_ns:
+            record = dataclasses.replace(
+                record,
+                events=(*record.events, SimEvent(limit_ns, EventKind.time_limit, "time limit")),
             )
         if on_tick is not None:
             on_tick(record)

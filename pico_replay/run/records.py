@@ -8,6 +8,7 @@ from typing import Protocol
 
 from pico_stack.frames import Command, Tick, Trace
 from pico_stack.geometry import Pose2
+from pico_stack.timing import StepTiming
 
 __all__ = ["EventKind", "Outcome", "SimEvent", "Stack", "TickRecord"]
 
@@ -41,13 +42,16 @@ class SimEvent:
 @dataclass(frozen=True, slots=True)
 class TickRecord:
     """One control tick of a run: what the stack got and answered, and (for simulated runs) the
-    ground-truth pose at the tick and the simulator events since the previous tick."""
+    ground-truth pose at the tick and the simulator events since the previous tick. ``timing``
+    is what the step took (a measurement, not part of the stack's deterministic output) and,
+    under a compute-time model, the simulated time it was charged."""
 
     tick: Tick
     command: Command
     trace: Trace
     ground_truth: Pose2 | None = None
     events: tuple[SimEvent, ...] = ()
+    timing: StepTiming | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,7 +10,7 @@ replaceable through the registry (:mod:`pico_stack.stacks.registry`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 from pico_stack.control.motion import Objective
 from pico_stack.frames import Command, FsmStatus, LaserScan, PoseEstimate, Tick, Trace
@@ -25,6 +25,7 @@ __all__ = [
     "MonitorComponent",
     "PerceptionComponent",
     "StrategyComponent",
+    "WorldModelComponent",
     "escape_step",
 ]
 
@@ -34,6 +35,12 @@ MACHINE = "escape"
 
 class PerceptionComponent(Protocol):
     def __call__(self, scan: LaserScan, /) -> Features: ...
+
+
+class WorldModelComponent(Protocol):
+    def __call__(
+        self, world: WorldModel, tick: Tick, features: Features | None, /
+    ) -> WorldModel: ...
 
 
 class MonitorComponent(Protocol):
@@ -66,10 +73,11 @@ def escape_step(
     monitor: MonitorComponent,
     strategy: StrategyComponent,
     control: ControlComponent,
+    world_model: WorldModelComponent = update_world_model,
 ) -> tuple[EscapeStackState, Command, Trace]:
     """One control-loop iteration of the escape stack, as a function of its state."""
     features = perception(tick.laser) if tick.laser is not None else None
-    world = update_world_model(state.world, tick, features)
+    world = world_model(state.world, tick, features)
     guards = monitor(world, state.memory)
     memory, objective = strategy(world, guards, state.memory)
     command = control(objective, world.points)
@@ -94,10 +102,26 @@ class EscapeStack:
     strategy: StrategyComponent
     control: ControlComponent
     state: EscapeStackState = field(default_factory=EscapeStackState)
+    world_model: WorldModelComponent = update_world_model
+
+    #: The parts a timing wrapper times (pico_stack.timing.TimedStack), in the order of a step.
+    timed_components: ClassVar[tuple[str, ...]] = (
+        "perception",
+        "world_model",
+        "monitor",
+        "strategy",
+        "control",
+    )
 
     def step(self, tick: Tick) -> tuple[Command, Trace]:
         self.state, command, trace = escape_step(
-            self.state, tick, self.perception, self.monitor, self.strategy, self.control
+            self.state,
+            tick,
+            self.perception,
+            self.monitor,
+            self.strategy,
+            self.control,
+            self.world_model,
         )
         return command, trace
 

@@ -23,6 +23,7 @@ from pico_stack.frames import (
     Trace,
 )
 from pico_stack.geometry import Pose2
+from pico_stack.timing import StepTiming
 
 PERIOD_NS = 50_000_000  # 20 Hz
 STATES = ("FindWall", "FollowWall", "GoToGap")
@@ -73,7 +74,11 @@ def synthetic_records(n: int, seed: int = 0, *, beams: int = 1000) -> Iterator[T
             "cabinet 0" if i % 150 == 149 else None,
             i % 200 == 199,
         )
-        yield TickRecord(Tick(i, t, laser, odom), command, trace, Pose2(1.0, 2.0, 0.3), events)
+        parts = (("perception", int(rng.integers(0, 10**6)) if laser else 0), ("control", 900))
+        timing = StepTiming(int(rng.integers(10**6, 10**8)), parts, 50_000_000 * (i % 2))
+        yield TickRecord(
+            Tick(i, t, laser, odom), command, trace, Pose2(1.0, 2.0, 0.3), events, timing
+        )
 
 
 def write_log(
@@ -164,13 +169,18 @@ events = st.lists(
     st.builds(SimEvent, time_ns, st.sampled_from(list(EventKind)), text), max_size=3
 ).map(tuple)
 
+int64 = st.integers(-(2**63), 2**63 - 1)
+timings = st.none() | st.builds(
+    StepTiming, int64, st.lists(st.tuples(text, int64), max_size=7).map(tuple), int64
+)
+
 
 @st.composite
 def tick_records(draw: st.DrawFn, index: int = 0, t_ns: int = 0) -> TickRecord:
     odom = draw(st.none() | st.builds(Odometry, time_ns, finite, finite, finite))
     tick = Tick(index, t_ns, draw(st.none() | lasers()), odom)
     ground_truth = draw(st.none() | st.builds(Pose2, finite, finite, finite))
-    return TickRecord(tick, draw(commands), draw(traces), ground_truth, draw(events))
+    return TickRecord(tick, draw(commands), draw(traces), ground_truth, draw(events), draw(timings))
 
 
 @st.composite

@@ -47,6 +47,7 @@ def _types() -> Any:
         "links": "pico_msgs/msg/LinkCosts",
         "debug": "pico_msgs/msg/DebugGeometry",
         "event": "pico_msgs/msg/SimEvent",
+        "timing": "pico_msgs/msg/StackTiming",
     }
     return SimpleNamespace(**{k: t[v] for k, v in names.items()})
 
@@ -188,4 +189,15 @@ def reference_encode(record: TickRecord) -> list[EncodedMessage]:
         )
         data = _ser(event_msg, "pico_msgs/msg/SimEvent")
         out.append(EncodedMessage(schema.EVENTS, data, event.t_ns))
+    if record.timing is not None:
+        timing = record.timing
+        timing_msg = ty.timing(
+            stamp=stamp,
+            total_ns=timing.total_ns,
+            components=[name for name, _ in timing.components],
+            component_ns=np.array([ns for _, ns in timing.components], dtype=np.int64),
+            cost_ns=timing.cost_ns,
+        )
+        data = _ser(timing_msg, "pico_msgs/msg/StackTiming")
+        out.append(EncodedMessage(schema.TIMING, data, t_ns))
     return out

@@ -224,6 +224,8 @@ def test_rosbags_anyreader_reads_our_log_including_our_types(tmp_path: Path) -> 
                 assert msg.index == records[msg.index].tick.index
             if connection.topic == schema.FSM:
                 assert msg.machine == "escape"
+            if connection.topic == schema.TIMING:
+                assert list(msg.components) == ["perception", "control"]
         assert {c.topic: c.msgtype for c in reader.connections} == {
             t: schema.TOPIC_TYPES[t] for t in {t for t, _ in expected}
         }
@@ -251,7 +253,11 @@ def test_mcap_ros2_decoder_reads_our_log(tmp_path: Path) -> None:
                 assert len(msg.segments_in_robot) == 16
             if channel.topic == schema.LINKS:
                 assert list(msg.path) == [0, 1, 2]
+            if channel.topic == schema.TIMING:
+                assert list(msg.components) == ["perception", "control"]
+                assert msg.component_ns[1] == 900
     assert counts[schema.TICK] == 30
+    assert counts[schema.TIMING] == 30
     assert counts[schema.LASER] == 20
 
 
