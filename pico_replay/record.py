@@ -29,6 +29,7 @@ from pico_replay.log.writer import Compression, LogWriter
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack
 from pico_replay.sim.world import build_world
+from pico_replay.timing import COMPUTE_TIME_FIELD, compute_cost, timed
 from pico_stack.errors import MapError, ParamError, PicoError, RegistryError
 from pico_stack.geometry import Pose2
 from pico_stack.maps.files import read_scenario
@@ -39,6 +40,7 @@ from pico_stack.maps.waypoints_json import waypoints_to_json
 from pico_stack.stacks.build import build_stack
 from pico_stack.stacks.registry import Registry, default_registry
 from pico_stack.stacks.spec import StackSpec
+from pico_stack.timing import ComputeTime
 
 __all__ = [
     "MissionStackError",
@@ -215,22 +217,27 @@ def record(
     progress: Callable[[Progress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     prepared: PreparedRun | None = None,
+    compute_time: ComputeTime | None = None,
 ) -> RecordResult:
     """Simulate ``scenario`` with the stack the arguments describe and log the run to ``out``.
 
     ``stack`` defaults as :func:`stack_for` says; ``params`` are ``(dotted key, value)``
     overrides applied after the scenario's own; ``seed`` defaults to the scenario's. A caller
     that has already run :func:`prepare_run` with these arguments passes its result as
-    ``prepared``. Raises ``PicoError`` subclasses for a bad duration, spec, scenario or an
-    existing output.
+    ``prepared``. ``compute_time`` is the compute-time model (default: the scenario's, else
+    ``none``); it is stored in the log's metadata, and every step's measured time and charged
+    cost go to ``/stack/timing``. Raises ``PicoError`` subclasses for a bad duration, spec,
+    scenario, compute-time log or an existing output.
     """
     check_duration(duration_s)
+    model = compute_time or scenario.compute_time or ComputeTime()
+    cost = compute_cost(model)
     if prepared is None:
         prepared = prepare_run(
             scenario, stack=stack, components=components, params=params, seed=seed
         )
     spec = prepared.spec
-    robot_stack = prepared.stack
+    robot_stack = timed(prepared.stack)
     root_seed = spec.seed
     commit, dirty = git_revision(Path(pico_stack.__file__).parent)
     metadata = RunMetadata(
@@ -242,10 +249,13 @@ def record(
         git_commit=commit,
         git_dirty=dirty,
         # A re-simulation of this run (closed-loop replay) ends where the recording did.
-        extra={"duration_s": repr(float(duration_s))} if duration_s is not None else {},
+        extra={
+            **({"duration_s": repr(float(duration_s))} if duration_s is not None else {}),
+            COMPUTE_TIME_FIELD: str(model),
+        },
     )
     end_s = scenario.time_limit_s if duration_s is None else min(duration_s, scenario.time_limit_s)
-    run = simulate(scenario, robot_stack, seed=root_seed, duration_s=duration_s)
+    run = simulate(scenario, robot_stack, seed=root_seed, duration_s=duration_s, compute=cost)
     started = time.perf_counter()
     interrupted = False
     with LogWriter(

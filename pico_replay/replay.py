@@ -45,11 +45,13 @@ from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import LogWriter
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack, TickRecord
+from pico_replay.timing import COMPUTE_TIME_FIELD, replay_cost, timed
 from pico_stack.maps.model import Scenario, VectorMap, WaypointGraph
 from pico_stack.maps.scenario_json import scenario_from_dict
 from pico_stack.maps.vector_json import parse_vector_map
 from pico_stack.maps.waypoints_json import parse_waypoints
 from pico_stack.stacks import StackSpec, build_stack
+from pico_stack.timing import ComputeTime, StepTiming
 
 __all__ = [
     "KnownWorld",
@@ -272,7 +274,18 @@ def replay_ticks(
                     stack.step(old.tick)
             held.clear()
         command, trace = stack.step(record.tick)
-        yield dataclasses.replace(record, command=command, trace=trace)
+        timing = _timing(stack, record)
+        yield dataclasses.replace(record, command=command, trace=trace, timing=timing)
+
+
+def _timing(stack: Stack, record: TickRecord) -> StepTiming | None:
+    """The candidate's measured step, charged what the recorded tick was charged (open loop
+    keeps the recorded schedule, so the log's compute-time model still describes it)."""
+    timing = getattr(stack, "last_timing", None)
+    if not isinstance(timing, StepTiming):
+        return None
+    cost = record.timing.cost_ns if record.timing is not None else 0
+    return dataclasses.replace(timing, cost_ns=cost) if cost else timing
 
 
 # -- one side, in process or from a revision ----------------------------------------------------
@@ -319,14 +332,22 @@ def run_in_process(
     window: Window | None = None,
     out: Path | None = None,
     force: bool = False,
+    compute_time: ComputeTime | None = None,
 ) -> SideRun:
-    """Run ``side`` (working tree) on ``log``; write its log to ``out`` when given."""
+    """Run ``side`` (working tree) on ``log``; write its log to ``out`` when given.
+
+    A closed-loop run charges ``compute_time`` per step, by default what the log's own steps
+    were charged (:func:`pico_replay.timing.replay_cost`)."""
     with LogReader(log) as reader:
         metadata = reader.metadata()
         spec = resolve_spec(metadata.stack, side, log)
         world = known_world(reader)
-        stack = _build(spec, world)
+        stack: Stack = timed(_build(spec, world))
         if closed_loop:
+            cost = replay_cost(log, metadata, compute_time)
+            metadata = dataclasses.replace(
+                metadata, extra={**metadata.extra, COMPUTE_TIME_FIELD: str(cost.model)}
+            )
             if metadata.source is not Source.sim or world.scenario is None:
                 raise ReplayError(
                     f"{log}: --closed-loop needs a simulated log with its scenario attached"
@@ -334,7 +355,11 @@ def run_in_process(
             if window is not None and (window.start is not None or window.end is not None):
                 raise ReplayError("--from/--to apply to open-loop replay only")
             sim = simulate(
-                world.scenario, stack, seed=spec.seed, duration_s=_recorded_duration(metadata)
+                world.scenario,
+                stack,
+                seed=spec.seed,
+                duration_s=_recorded_duration(metadata),
+                compute=cost,
             )
             records_iter: Iterator[TickRecord] = iter(sim)
         else:
@@ -444,6 +469,7 @@ def run_from_revision(
     window: Window | None = None,
     out: Path | None = None,
     force: bool = False,
+    compute_time: ComputeTime | None = None,
 ) -> SideRun:
     """Run ``side`` with the stack of revision ``side.rev`` in a subprocess; read its log back."""
     assert side.rev is not None
@@ -454,6 +480,7 @@ def run_from_revision(
         args += ["-o", str(target.resolve())]
         args += side.to_args() + (window or Window()).to_args()
         args += ["--closed-loop"] if closed_loop else []
+        args += ["--compute-time", str(compute_time)] if compute_time is not None else []
         args += ["--force"] if force or out is None else []
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([str(shim), *filter(None, [env.get("PYTHONPATH")])])
@@ -479,10 +506,20 @@ def run_side(
     window: Window | None = None,
     out: Path | None = None,
     force: bool = False,
+    compute_time: ComputeTime | None = None,
 ) -> SideRun:
-    """Run one side on ``log``: in process for the working tree, in a subprocess for a revision."""
+    """Run one side on ``log``: in process for the working tree, in a subprocess for a revision.
+    ``compute_time`` overrides the compute-time model of a closed-loop run."""
     runner = run_from_revision if side.rev else run_in_process
-    return runner(log, side, closed_loop=closed_loop, window=window, out=out, force=force)
+    return runner(
+        log,
+        side,
+        closed_loop=closed_loop,
+        window=window,
+        out=out,
+        force=force,
+        compute_time=compute_time,
+    )
 
 
 def recorded_side(log: Path, window: Window | None = None) -> SideRun:

@@ -83,3 +83,7 @@ app.add_typer(_golden_cmds.app, name="golden")
 from pico_replay.cli import plot_cmd as _plot_cmd  # noqa: E402 - registered after the app
 
 app.command("plot")(_plot_cmd.plot)
+
+from pico_replay.cli import profile_cmd as _profile_cmd  # noqa: E402 - registered after the app
+
+app.command("profile")(_profile_cmd.profile)

@@ -75,6 +75,14 @@ def record(
     ] = None,
     compression: Annotated[CompressionChoice, typer.Option()] = CompressionChoice.zstd,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing log.")] = False,
+    compute_time: Annotated[
+        str | None,
+        typer.Option(
+            "--compute-time",
+            help="Simulated time a stack step costs: none, fixed:80ms, recorded:LOG or "
+            "measured[:xF] (default: the scenario's, else none).",
+        ),
+    ] = None,
 ) -> None:
     """Simulate a scenario in closed loop with a stack and record the run to an MCAP log."""
     from rich.progress import BarColumn, Progress, TextColumn
@@ -83,8 +91,10 @@ def record(
     from pico_replay.record import Progress as RunProgress
     from pico_replay.record import check_duration, load_scenario, prepare_run
     from pico_replay.record import record as record_run
+    from pico_replay.timing import parse_option
 
     check_output(out, force)
+    model = parse_option(compute_time) if compute_time is not None else None
     components = dict(key_values(component, "--component"))
     params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
@@ -139,6 +149,7 @@ def record(
                 progress=on_progress,
                 should_stop=lambda: stop_requested,
                 prepared=prepared,
+                compute_time=model,
             )
     finally:
         signal.signal(signal.SIGINT, previous)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
@@ -14,6 +14,7 @@ from pico_replay.cli._common import check_output, err_console, fail, handle_erro
 
 if TYPE_CHECKING:
     from pico_replay.run.records import Outcome, TickRecord
+    from pico_stack.timing import ComputeTime
 
 __all__ = ["replay", "view"]
 
@@ -105,6 +106,23 @@ def replay(
         Path | None, typer.Option(help="Write a rerun recording of both runs and the diff here.")
     ] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing outputs.")] = False,
+    compute_time: Annotated[
+        str | None,
+        typer.Option(
+            "--compute-time",
+            help="With --closed-loop: simulated time a step costs (none, fixed:80ms, "
+            "recorded:LOG, measured[:xF]; default: what the log's steps were charged).",
+        ),
+    ] = None,
+    max_slowdown: Annotated[
+        float | None,
+        typer.Option(
+            "--max-slowdown",
+            min=1.0,
+            help="With --diff: a regression when a component's median step time grows by "
+            "more than this factor (the performance section never gates without it).",
+        ),
+    ] = None,
 ) -> None:
     """Replay LOG's ticks through a stack version, deterministically; optionally diff.
 
@@ -125,7 +143,7 @@ def replay(
         run_side,
         self_check,
     )
-    from pico_replay.report import dumps, junit_xml, print_summary
+    from pico_replay.report import junit_xml, print_summary
 
     if not log.is_file():
         raise fail(f"{log}: no such file", 3)
@@ -134,6 +152,11 @@ def replay(
             check_output(path, force)
     if check and (diff or closed_loop or rev or baseline_rev or stack or component or set_):
         raise fail("--check replays the log's own stack: it takes no --diff or overrides", 2)
+    if compute_time is not None and not closed_loop:
+        raise fail("--compute-time applies to --closed-loop (open loop follows the log)", 2)
+    if max_slowdown is not None and not diff:
+        raise fail("--max-slowdown applies to --diff", 2)
+    model = _compute_time(compute_time)
     window = Window(
         TimePoint.parse(from_, "--from") if from_ else None,
         TimePoint.parse(to, "--to") if to else None,
@@ -156,7 +179,15 @@ def replay(
         if named is not None:
             resolve_revision(named, repo)  # a bad revision fails before any work is done
     started = time.perf_counter()
-    cand = run_side(log, candidate, closed_loop=closed_loop, window=window, out=out, force=force)
+    cand = run_side(
+        log,
+        candidate,
+        closed_loop=closed_loop,
+        window=window,
+        out=out,
+        force=force,
+        compute_time=model,
+    )
     wall = time.perf_counter() - started
     span_s = _span_s(cand.records)
     err_console.print(
@@ -186,6 +217,7 @@ def replay(
             Side(stack=base_stack, rev=baseline_from, repo=repo),
             closed_loop=closed_loop,
             window=window,
+            compute_time=model,
         )
     else:
         base = recorded_side(log, window)
@@ -219,12 +251,15 @@ def replay(
         judge=("closed_loop",) if closed_loop else None,
     )
     err_console.print(escape(f"baseline: {base.label}; candidate: {cand.label}"))
+    performance = _performance(base.records, cand.records, max_slowdown)
     if as_json:
-        typer.echo(dumps(verdict))
+        typer.echo(_with_performance(verdict, performance))
     else:
         from rich.console import Console
 
-        print_summary(verdict, Console(highlight=False, soft_wrap=True), name=log.name)
+        console = Console(highlight=False, soft_wrap=True)
+        print_summary(verdict, console, name=log.name)
+        _print_performance(performance, console)
     if junit is not None:
         atomic_write(junit, junit_xml([(log.stem, verdict)]))
     first = verdict.first_divergence
@@ -234,7 +269,64 @@ def replay(
         {"baseline": base.records, "candidate": cand.records},
         {"tick": first.tick, "t_s": first.t_s, "channel": first.channel} if first else None,
     )
-    raise typer.Exit(verdict.exit_code)
+    gated = verdict.exit_code == 0 and performance is not None and performance["regression"]
+    raise typer.Exit(1 if gated else verdict.exit_code)
+
+
+def _compute_time(text: str | None) -> ComputeTime | None:
+    from pico_replay.timing import parse_option
+
+    return parse_option(text) if text is not None else None
+
+
+def _performance(
+    base: Sequence[TickRecord], cand: Sequence[TickRecord], max_slowdown: float | None
+) -> dict[str, Any] | None:
+    """The performance section of a diff (``None`` when a side has no step timing)."""
+    from pico_replay.profile import compare, profile
+
+    base_profile, cand_profile = profile(base), profile(cand)
+    if not base_profile.timed_ticks or not cand_profile.timed_ticks:
+        if max_slowdown is not None:
+            raise fail("--max-slowdown: a side has no /stack/timing to compare", 3)
+        return None
+    return compare(base_profile, cand_profile, max_slowdown)
+
+
+def _with_performance(verdict: Any, performance: dict[str, Any] | None) -> str:
+    """The diff JSON with its ``performance`` key (a measurement, outside the verdict's keys)."""
+    import json
+
+    from pico_replay.report.json_report import to_json
+
+    doc = to_json(verdict)
+    doc["performance"] = performance
+    return json.dumps(doc, indent=2, allow_nan=False)
+
+
+def _print_performance(performance: dict[str, Any] | None, console: Any) -> None:
+    from rich.table import Table
+
+    if performance is None:
+        console.print("performance: no step timing on one side")
+        return
+    table = Table(title="performance (median step time, ms; spread = p95 / p50)")
+    for column in ("component", "baseline", "candidate", "ratio", "spread b / c"):
+        table.add_column(column, justify="left" if column == "component" else "right")
+    for name, row in performance["components"].items():
+        ratio = "-" if row["ratio"] is None else f"{row['ratio']:.2f}x"
+        spreads = "/".join(
+            "-" if v is None else f"{v:.2f}"
+            for v in (row["baseline_spread"], row["candidate_spread"])
+        )
+        table.add_row(
+            name, f"{row['baseline_p50_ms']:.3f}", f"{row['candidate_p50_ms']:.3f}", ratio, spreads
+        )
+    console.print(table)
+    if performance["regression"]:
+        slower = ", ".join(performance["slower"])
+        limit = performance["max_slowdown"]
+        console.print(escape(f"slower than --max-slowdown {limit:g}: {slower}"))
 
 
 def _records_no_spec(log: Path) -> bool:

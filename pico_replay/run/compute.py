@@ -21,13 +21,15 @@ from pico_stack.timing import ComputeTime, ComputeTimeKind, StepTiming
 
 __all__ = ["ComputeCost", "RateSchedule"]
 
+_FREE = ComputeTime()
+
 
 @dataclass(frozen=True, slots=True)
 class ComputeCost:
     """The cost of each step under ``model``; ``recorded_ns`` are the per-tick costs of a
     ``recorded`` model (tick ``j`` costs ``recorded_ns[j]``, the last one again past the end)."""
 
-    model: ComputeTime = ComputeTime()
+    model: ComputeTime = _FREE
     recorded_ns: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from pico_stack.frames import readonly
 from pico_stack.geometry import Pose2
+from pico_stack.timing import ComputeTime
 
 __all__ = [
     "Cabinet",
@@ -274,6 +275,8 @@ class Scenario:
     source: str = ""
     stack: str | None = None
     params: tuple[tuple[str, str], ...] = field(default=())
+    #: the compute-time model a recording of this scenario uses unless told otherwise
+    compute_time: ComputeTime | None = None
 
     def __post_init__(self) -> None:
         if self.finish_line is not None:
