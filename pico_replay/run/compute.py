@@ -68,9 +68,9 @@ class RateSchedule:
         becomes the current one."""
         period = self._period
         actual_end = self.t_ns + cost_ns
+        # (ros::Rate's branch for a clock that went backwards cannot happen here: ticks start
+        # at floor(start) or later, and simulated time only moves forward)
         expected_end = self._start + period
-        if actual_end < self._start:  # (time went backwards: not in a simulation)
-            expected_end = actual_end + period
         self._start = expected_end
         if expected_end > actual_end:  # rate.sleep() sleeps until expected_end
             self.t_ns = int(expected_end)
