@@ -285,7 +285,7 @@ def _timing(stack: Stack, record: TickRecord) -> StepTiming | None:
     if not isinstance(timing, StepTiming):
         return None
     cost = record.timing.cost_ns if record.timing is not None else 0
-    return dataclasses.replace(timing, cost_ns=cost) if cost else timing
+    return timing._replace(cost_ns=cost) if cost else timing
 
 
 # -- one side, in process or from a revision ----------------------------------------------------

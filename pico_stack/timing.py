@@ -8,8 +8,9 @@ the final challenge). They found the bottlenecks "by adding clock statements in 
 functions". Two things here make that reproducible:
 
 * :class:`TimedStack` wraps a stack (the Gymnasium-wrapper idea of STYLE.md: timing wraps, it
-  does not intrude) and measures each component call with an *injected* clock (integer ns); this
-  package never reads the wall clock itself. A stack names its timed components in the class
+  does not intrude) and measures each component with an *injected* clock (integer ns), read
+  once at the start of a step and once after each component; this package never reads the wall
+  clock itself. A stack names its timed components in the class
   attribute ``timed_components`` (dataclass fields holding callables); a stack without it is
   timed as a whole.
 * :class:`ComputeTime` is the model of how much simulated time a step costs, chosen per run:
@@ -28,7 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from enum import StrEnum
-from typing import Any, Final
+from typing import Any, Final, NamedTuple
 
 from pico_stack.errors import PicoError
 from pico_stack.frames import Command, Tick, Trace
@@ -58,16 +59,24 @@ class ComputeTimeError(PicoError):
     """A compute-time model is written wrongly (a usage error)."""
 
 
-@dataclass(frozen=True, slots=True)
-class StepTiming:
-    """What one stack step took: ``total_ns`` wall time of the whole step, ``components`` the
-    wall time of each timed component this tick ``(name, ns)`` in the stack's order (0 for one
-    that was not called), and ``cost_ns`` the simulated time the driver charged for the step
-    under the run's compute-time model (0 under ``none``)."""
+class StepTiming(NamedTuple):
+    """What one stack step took: ``total_ns`` wall time of the whole step, ``component_ns``
+    the wall time of each timed component ``names[k]`` this tick, in the stack's order (0 for
+    one that was not called), and ``cost_ns`` the simulated time the driver charged for the
+    step under the run's compute-time model (0 under ``none``).
+
+    A named tuple rather than a frozen dataclass, with names and times side by side rather
+    than as pairs: one is built every tick, inside the time budget of bench/timing.py."""
 
     total_ns: int
-    components: tuple[tuple[str, int], ...] = ()
+    names: tuple[str, ...] = ()
+    component_ns: tuple[int, ...] = ()
     cost_ns: int = 0
+
+    @property
+    def components(self) -> tuple[tuple[str, int], ...]:
+        """``(name, ns)`` per component."""
+        return tuple(zip(self.names, self.component_ns, strict=True))
 
 
 class ComputeTimeKind(StrEnum):
@@ -163,24 +172,25 @@ def _parse_fixed(text: str, arg: str) -> int:
     return int(ns)
 
 
-class _TimedComponent:
-    """A component that adds the wall time of each call to ``times[slot]``."""
+def _timed_component(
+    inner: Callable[..., Any], slot: int, clock: Clock, times: list[int], mark: list[int]
+) -> Callable[..., Any]:
+    """``inner``, adding to ``times[slot]`` the time from ``mark[0]`` (the previous timing
+    point) to the end of each call, which becomes the next timing point.
 
-    __slots__ = ("_clock", "_inner", "_slot", "_times")
+    One clock reading per component, "between functions" as the wiki's clock statements were:
+    half the readings of timing each call from its own start, which matters at ~1 ms a step. The
+    few lines of glue between two components count for the one after them; whatever follows
+    the last one is only in the total. A closure, as it is cheaper to call than an object."""
 
-    def __init__(self, inner: Callable[..., Any], slot: int, clock: Clock, times: list[int]):
-        self._inner = inner
-        self._slot = slot
-        self._clock = clock
-        self._times = times
+    def timed(*args: Any) -> Any:
+        result = inner(*args)
+        now = clock()
+        times[slot] += now - mark[0]
+        mark[0] = now
+        return result
 
-    def __call__(self, *args: Any) -> Any:
-        clock = self._clock
-        start = clock()
-        try:
-            return self._inner(*args)
-        finally:
-            self._times[self._slot] += clock() - start
+    return timed
 
 
 class TimedStack:
@@ -198,10 +208,11 @@ class TimedStack:
         self._clock = clock
         self._times = [0] * len(names)
         self._zero = [0] * len(names)
+        self._mark = [0]
         self.names = names
         if names:
             proxies = {
-                name: _TimedComponent(getattr(stack, name), slot, clock, self._times)
+                name: _timed_component(getattr(stack, name), slot, clock, self._times, self._mark)
                 for slot, name in enumerate(names)
             }
             stack = dataclasses.replace(stack, **proxies)
@@ -212,10 +223,10 @@ class TimedStack:
         times = self._times
         times[:] = self._zero
         clock = self._clock
-        start = clock()
+        start = self._mark[0] = clock()
         command, trace = self.stack.step(tick)
         total = clock() - start
-        self.last_timing = StepTiming(total, tuple(zip(self.names, times, strict=True)))
+        self.last_timing = StepTiming(total, self.names, tuple(times))
         return command, trace
 
     def __getattr__(self, name: str) -> Any:

@@ -338,7 +338,8 @@ def decode_timing(data: bytes | memoryview) -> StepTiming:
             raise ValueError("a StackTiming has as many components as times")
         return StepTiming(
             int(m.total_ns),
-            tuple((str(n), int(v)) for n, v in zip(m.components, m.component_ns, strict=True)),
+            tuple(str(n) for n in m.components),
+            tuple(int(v) for v in m.component_ns),
             int(m.cost_ns),
         )
     body = bytes(data[4:])  # offsets below are relative to the CDR body
@@ -362,7 +363,7 @@ def decode_timing(data: bytes | memoryview) -> StepTiming:
     (cost,) = _I64.unpack_from(body, offset)
     if offset + 8 != len(body):
         raise ValueError("trailing bytes after a StackTiming")
-    return StepTiming(total, tuple(zip(names, values, strict=True)), cost)
+    return StepTiming(total, tuple(names), values, cost)
 
 
 # -- fixed-layout decoders ------------------------------------------------------------------------
@@ -704,15 +705,17 @@ def _timing_names(names: tuple[str, ...]) -> tuple[bytes, int]:
 
 def _timing_body(timing: StepTiming) -> bytes:
     """A pico_msgs/StackTiming after its stamp."""
-    components = timing.components
-    names, offset = _timing_names(tuple(name for name, _ in components))
-    n = len(components)
+    names, offset = _timing_names(timing.names)
+    values = timing.component_ns
+    n = len(values)
+    if n != len(timing.names):
+        raise ValueError("a StepTiming has as many components as times")
     pad = -offset % 4
     parts = [_I64.pack(timing.total_ns), names, bytes(pad), _U32.pack(n)]
     offset += pad + 4
     if n:
         pad = -offset % 8
-        parts += [bytes(pad), struct.pack(f"<{n}q", *(ns for _, ns in components))]
+        parts += [bytes(pad), struct.pack(f"<{n}q", *values)]
         offset += pad + 8 * n
     parts += [bytes(-offset % 8), _I64.pack(timing.cost_ns)]
     return b"".join(parts)

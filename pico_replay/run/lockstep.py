@@ -221,7 +221,7 @@ def _drive(
         timing = timing if isinstance(timing, StepTiming) else None
         cost_ns = 0 if compute.free else compute.cost_ns(index, timing)
         if timing is not None and cost_ns:
-            timing = dataclasses.replace(timing, cost_ns=cost_ns)
+            timing = timing._replace(cost_ns=cost_ns)
         if cost_ns:
             # The world goes on while the stack computes, the last command held; this tick's
             # command lands at the first cycle after t + cost.

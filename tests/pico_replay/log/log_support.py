@@ -74,8 +74,9 @@ def synthetic_records(n: int, seed: int = 0, *, beams: int = 1000) -> Iterator[T
             "cabinet 0" if i % 150 == 149 else None,
             i % 200 == 199,
         )
-        parts = (("perception", int(rng.integers(0, 10**6)) if laser else 0), ("control", 900))
-        timing = StepTiming(int(rng.integers(10**6, 10**8)), parts, 50_000_000 * (i % 2))
+        parts = (int(rng.integers(0, 10**6)) if laser else 0, 900)
+        total = int(rng.integers(10**6, 10**8))
+        timing = StepTiming(total, ("perception", "control"), parts, 50_000_000 * (i % 2))
         yield TickRecord(
             Tick(i, t, laser, odom), command, trace, Pose2(1.0, 2.0, 0.3), events, timing
         )
@@ -170,8 +171,14 @@ events = st.lists(
 ).map(tuple)
 
 int64 = st.integers(-(2**63), 2**63 - 1)
-timings = st.none() | st.builds(
-    StepTiming, int64, st.lists(st.tuples(text, int64), max_size=7).map(tuple), int64
+timings = st.none() | st.lists(st.tuples(text, int64), max_size=7).flatmap(
+    lambda parts: st.builds(
+        StepTiming,
+        int64,
+        st.just(tuple(name for name, _ in parts)),
+        st.just(tuple(ns for _, ns in parts)),
+        int64,
+    )
 )
 
 

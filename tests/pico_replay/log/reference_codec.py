@@ -194,8 +194,8 @@ def reference_encode(record: TickRecord) -> list[EncodedMessage]:
         timing_msg = ty.timing(
             stamp=stamp,
             total_ns=timing.total_ns,
-            components=[name for name, _ in timing.components],
-            component_ns=np.array([ns for _, ns in timing.components], dtype=np.int64),
+            components=list(timing.names),
+            component_ns=np.array(timing.component_ns, dtype=np.int64),
             cost_ns=timing.cost_ns,
         )
         data = _ser(timing_msg, "pico_msgs/msg/StackTiming")

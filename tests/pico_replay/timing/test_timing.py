@@ -108,7 +108,8 @@ def test_timed_stack_times_each_component_with_the_injected_clock(
         "strategy",
         "control",
     ]
-    # each called component is two clock readings apart (1 us), the whole step spans them all
+    # one reading at the start and one after each called component (1 us apart each): every
+    # called component gets the time since the previous reading, the step spans them all
     assert dict(timing.components) == {
         "perception": 0,
         "world_model": 1_000,
@@ -116,7 +117,7 @@ def test_timed_stack_times_each_component_with_the_injected_clock(
         "strategy": 1_000,
         "control": 1_000,
     }
-    assert timing.total_ns == 9_000
+    assert timing.total_ns == 5_000
     assert wrapped.fsm_state is stack.fsm_state  # attributes read through
     assert stack.perception is not wrapped.stack.perception  # the original is left alone
 
@@ -214,7 +215,9 @@ def test_a_command_lands_at_the_first_cycle_after_the_step_ends() -> None:
     assert [r.tick.t_ns for r in records] == [0, 150_000_000, 300_000_000, 450_000_000]
     assert records[1].ground_truth == Pose2()  # cycles 1..4 (<= 150 ms) held the old twist
     # cycle 5 (166.7 ms) is the first with the command; by 300 ms cycles 5..9 have moved
-    assert records[2].ground_truth.x == pytest.approx(5 * 0.3 / 30)
+    moved = records[2].ground_truth
+    assert moved is not None
+    assert moved.x == pytest.approx(5 * 0.3 / 30)
 
 
 def test_scenario_compute_time_is_validated_and_used(tmp_path: Path) -> None:
@@ -289,3 +292,35 @@ def test_step_timing_is_not_part_of_the_self_check(tmp_path: Path) -> None:
         assert all(isinstance(r.timing, StepTiming) for r in reader.ticks())
     res = CliRunner().invoke(app, ["replay", str(log), "--check"])
     assert res.exit_code == 0, res.output
+
+
+def test_max_slowdown_gates_a_candidate_slower_than_its_baseline(tmp_path: Path) -> None:
+    """A baseline whose recorded steps were 1000x faster than any replay can be: the candidate
+    is a regression with --max-slowdown, and only with it."""
+    import dataclasses
+
+    from pico_replay.log.writer import LogWriter
+
+    log = tmp_path / "run.mcap"
+    record(load_scenario(FAILURE), log, duration_s=2.0)
+    fast = tmp_path / "fast.mcap"
+    with LogReader(log) as reader:
+        meta, attachments = reader.metadata(), reader.attachments()
+        with LogWriter(fast, metadata=meta, attachments=attachments) as writer:
+            for r in reader.ticks():
+                assert r.timing is not None
+                quick = r.timing._replace(
+                    total_ns=r.timing.total_ns // 1000,
+                    component_ns=tuple(ns // 1000 for ns in r.timing.component_ns),
+                )
+                writer.write_tick(dataclasses.replace(r, timing=quick))
+    runner = CliRunner()
+    plain = runner.invoke(app, ["replay", str(fast), "--diff", "--json"])
+    assert plain.exit_code == 0, plain.output
+    perf = json.loads(plain.stdout)["performance"]
+    assert perf["components"]["total"]["ratio"] > 100
+    gated = runner.invoke(app, ["replay", str(fast), "--diff", "--json", "--max-slowdown", "2"])
+    assert gated.exit_code == 1, gated.output
+    doc = json.loads(gated.stdout)
+    assert doc["verdict"] == "pass"  # the behaviour is the same: only the time regressed
+    assert "total" in doc["performance"]["slower"]
