@@ -1,6 +1,6 @@
 """Cost of timing every component of the escape stack, against the stack's own tick.
 
-Every recording and replay wraps the stack in :class:`pico_stack.timing.TimedStack` (two clock
+Every recording and replay wraps the stack in :class:`pico_replay.run.timing.TimedStack` (two clock
 readings around the step and around each of its five components, ``time.perf_counter_ns``), so
 the wrapper must not slow the stack it measures. Records the ticks of closed-loop runs of the
 bundled escape rooms (as bench/stack.py does), then replays them on one core through untimed and
@@ -24,9 +24,9 @@ import sys
 import time
 from pathlib import Path
 
+from pico_replay.run.timing import TimedStack
 from pico_stack.frames import Tick
 from pico_stack.stacks import StackSpec, build_stack
-from pico_stack.timing import TimedStack
 
 ROOT = Path(__file__).resolve().parent.parent
 ROOMS = ("escape_basic", "escape_corner", "escape_narrow", "escape_noisy")

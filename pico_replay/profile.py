@@ -1,11 +1,11 @@
 """Where a run's time went: per-component step times, the achieved loop rate, slow ticks.
 
-Built from the ``/stack/timing`` of a log (:class:`pico_stack.timing.StepTiming` per tick), the way
-group 6 found their bottlenecks "by adding clock statements in between functions" (Mobile Robot
-Control 2020 wiki). The *budget* of a tick is the loop period of the scenario (``1 / loop_hz``);
-a tick is over budget when the time it took does (its charged cost under a compute-time model,
-else its measured wall time). The achieved rate over time is the number of ticks that started in
-each whole second of the run. :func:`compare` sets a candidate's component times against a
+Built from the ``/stack/timing`` of a log (one :class:`pico_replay.run.timing.StepTiming` per tick),
+the way group 6 found their bottlenecks "by adding clock statements in between functions" (Mobile
+Robot Control 2020 wiki). The *budget* of a tick is the loop period of the scenario (``1 /
+loop_hz``); a tick is over budget when the time it took does (its charged cost under a compute-time
+model, else its measured wall time). The achieved rate over time is the number of ticks that started
+in each whole second of the run. :func:`compare` sets a candidate's component times against a
 baseline's (medians, their ratio and the spread of both as p95/p50) for ``pico replay --diff``.
 """
 

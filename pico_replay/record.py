@@ -16,6 +16,7 @@ a best-effort basis (if it lands inside a write, the last tick may be incomplete
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -28,6 +29,12 @@ from pico_replay.log.metadata import Mission, RunMetadata, Source, git_revision
 from pico_replay.log.writer import Compression, LogWriter
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack
+from pico_replay.run.timing import (
+    ComputeTime,
+    ComputeTimeError,
+    ComputeTimeKind,
+    parse_compute_time,
+)
 from pico_replay.sim.world import build_world
 from pico_replay.timing import COMPUTE_TIME_FIELD, compute_cost, timed
 from pico_stack.errors import MapError, ParamError, PicoError, RegistryError
@@ -40,7 +47,6 @@ from pico_stack.maps.waypoints_json import waypoints_to_json
 from pico_stack.stacks.build import build_stack
 from pico_stack.stacks.registry import Registry, default_registry
 from pico_stack.stacks.spec import StackSpec
-from pico_stack.timing import ComputeTime
 
 __all__ = [
     "MissionStackError",
@@ -53,6 +59,7 @@ __all__ = [
     "prepare_run",
     "record",
     "scenario_attachments",
+    "scenario_compute_time",
     "stack_for",
 ]
 
@@ -170,7 +177,11 @@ def prepare_run(
 
 
 def scenario_attachments(scenario: Scenario) -> dict[str, bytes]:
-    """The JSON attachments that let a log rebuild ``scenario`` on its own."""
+    """The JSON attachments that let a log rebuild ``scenario`` on its own. Its compute-time
+    model is left out: the one a run used is in the log's metadata (``compute_time``), and the
+    scenario stays readable by the ``pico_stack`` of older revisions (``pico replay --rev``)."""
+    if getattr(scenario, "compute_time", None) is not None:
+        scenario = dataclasses.replace(scenario, compute_time=None)
     out = {
         "scenario.json": scenario_to_json(scenario, "map.json", "waypoints.json").encode(),
         "map.json": vector_map_to_json(scenario.map).encode(),
@@ -188,12 +199,14 @@ def _mission(kind: MissionKind) -> Mission | None:
 
 
 def _check_scenario_stack(scenario: Scenario, registry: Registry | None) -> None:
-    """The scenario's own ``stack`` and ``params`` resolve; errors name the scenario file."""
+    """The scenario's own ``stack``, ``params`` and ``compute_time`` are valid; errors name the
+    scenario file."""
     label = scenario.source or scenario.name
     try:
         StackSpec(params=scenario.params).resolved_params()
     except ParamError as err:
         raise MapError(f"{label}: params: {err}") from err
+    scenario_compute_time(scenario)
     if scenario.stack is not None:
         try:
             (registry if registry is not None else default_registry()).resolve(
@@ -201,6 +214,26 @@ def _check_scenario_stack(scenario: Scenario, registry: Registry | None) -> None
             )
         except RegistryError as err:
             raise MapError(f"{label}: stack: {err}") from err
+
+
+def scenario_compute_time(scenario: Scenario) -> ComputeTime | None:
+    """The compute-time model ``scenario`` asks for (``None``: none named); a bad one is a
+    :class:`MapError` naming the file and the field. ``recorded`` is refused: a scenario cannot
+    name the log to take the times from."""
+    text = getattr(scenario, "compute_time", None)  # (a pico_stack from before the field)
+    if text is None:
+        return None
+    label = scenario.source or scenario.name
+    try:
+        model = parse_compute_time(text)
+    except ComputeTimeError as err:
+        raise MapError(f"{label}: compute_time: {err}") from err
+    if model.kind is ComputeTimeKind.recorded:
+        raise MapError(
+            f"{label}: compute_time: {text!r}: a scenario cannot name a log; "
+            f"use pico record --compute-time {text}"
+        )
+    return model
 
 
 def record(
@@ -230,7 +263,7 @@ def record(
     scenario, compute-time log or an existing output.
     """
     check_duration(duration_s)
-    model = compute_time or scenario.compute_time or ComputeTime()
+    model = compute_time or scenario_compute_time(scenario) or ComputeTime()
     cost = compute_cost(model)
     if prepared is None:
         prepared = prepare_run(

@@ -45,13 +45,13 @@ from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import LogWriter
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack, TickRecord
+from pico_replay.run.timing import ComputeTime, StepTiming
 from pico_replay.timing import COMPUTE_TIME_FIELD, replay_cost, timed
 from pico_stack.maps.model import Scenario, VectorMap, WaypointGraph
 from pico_stack.maps.scenario_json import scenario_from_dict
 from pico_stack.maps.vector_json import parse_vector_map
 from pico_stack.maps.waypoints_json import parse_waypoints
 from pico_stack.stacks import StackSpec, build_stack
-from pico_stack.timing import ComputeTime, StepTiming
 
 __all__ = [
     "KnownWorld",

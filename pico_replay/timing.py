@@ -1,6 +1,6 @@
 """The tool's side of time as an input: the wall clock, and the compute-time model of a run.
 
-:func:`timed` wraps a stack in :class:`pico_stack.timing.TimedStack` with
+:func:`timed` wraps a stack in :class:`pico_replay.run.timing.TimedStack` with
 ``time.perf_counter_ns`` (the only clock: pico_stack never reads one itself), so every recording
 and replay logs ``/stack/timing``. :func:`compute_cost` turns a model into the per-step costs the
 lockstep driver charges, reading a ``recorded`` model's times from its log. A log stores its
@@ -20,7 +20,7 @@ from pico_replay.log import schema
 from pico_replay.log.metadata import RunMetadata
 from pico_replay.log.reader import LogReader
 from pico_replay.run.compute import ComputeCost
-from pico_stack.timing import (
+from pico_replay.run.timing import (
     ComputeTime,
     ComputeTimeError,
     ComputeTimeKind,

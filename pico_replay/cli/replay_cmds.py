@@ -14,7 +14,7 @@ from pico_replay.cli._common import check_output, err_console, fail, handle_erro
 
 if TYPE_CHECKING:
     from pico_replay.run.records import Outcome, TickRecord
-    from pico_stack.timing import ComputeTime
+    from pico_replay.run.timing import ComputeTime
 
 __all__ = ["replay", "view"]
 

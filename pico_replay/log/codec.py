@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from pico_replay.errors import LogError
 from pico_replay.log import schema
 from pico_replay.run.records import EventKind, SimEvent, TickRecord
+from pico_replay.run.timing import StepTiming
 from pico_stack.frames import (
     DEBUG_SHAPES,
     Command,
@@ -41,7 +42,6 @@ from pico_stack.frames import (
     Trace,
 )
 from pico_stack.geometry import Pose2
-from pico_stack.timing import StepTiming
 
 __all__ = [
     "EncodedMessage",

@@ -1,7 +1,7 @@
 """The compute-time model the lockstep driver charges each stack step, and its loop schedule.
 
-:class:`ComputeCost` turns a :class:`~pico_stack.timing.ComputeTime` (and, for ``recorded``, the
-per-tick costs read from a log) into the simulated time of one step. :class:`RateSchedule` is
+:class:`ComputeCost` turns a :class:`~pico_replay.run.timing.ComputeTime` (and, for ``recorded``,
+the per-tick costs read from a log) into the simulated time of one step. :class:`RateSchedule` is
 ``emc::Rate`` as the 2020 ``emc_system`` implements it: a wrapper of ``ros::Rate``, whose
 ``sleep()`` (roscpp ``rate.cpp``) computes ``expected_end = start + period``; when the iteration
 ended before it, it sleeps until then; when it ended later it does not sleep, and only when it is
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from pico_replay.errors import LogError, PicoError
+from pico_replay.run.timing import ComputeTime, ComputeTimeKind, StepTiming
 from pico_replay.sim.config import NS_PER_S
-from pico_stack.timing import ComputeTime, ComputeTimeKind, StepTiming
 
 __all__ = ["ComputeCost", "RateSchedule"]
 

@@ -30,7 +30,7 @@ step that starts at ``t`` costs ``c`` ns of simulated time: the simulator keeps 
 with the last command held, the tick's command reaches it at the first cycle after ``t + c``, and
 the next tick starts as ``emc::Rate`` would start it (late, when ``c`` exceeds the loop period).
 Sensor messages published during the step are read by the next tick. A stack that reports its
-timing (:class:`pico_stack.timing.TimedStack`) gets it into each record, with the charged cost;
+timing (:class:`pico_replay.run.timing.TimedStack`) gets it into each record, with the charged cost;
 ``measured`` needs one.
 """
 
@@ -45,13 +45,13 @@ import numpy as np
 
 from pico_replay.run.compute import ComputeCost, RateSchedule
 from pico_replay.run.records import EventKind, Outcome, SimEvent, Stack, TickRecord
+from pico_replay.run.timing import StepTiming
 from pico_replay.sim.config import NS_PER_S, SimConfig, cycle_time_ns
 from pico_replay.sim.simulator import SimOutput, SimStreams, reset, step
 from pico_replay.sim.world import World, build_world
 from pico_stack.frames import Command, LaserScan, Odometry, Tick
 from pico_stack.geometry import Pose2, wrap
 from pico_stack.maps.model import Cabinet, MissionKind, Scenario
-from pico_stack.timing import StepTiming
 
 __all__ = [
     "HEADING_TOLERANCE_RAD",

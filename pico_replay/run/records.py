@@ -6,9 +6,9 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Protocol
 
+from pico_replay.run.timing import StepTiming
 from pico_stack.frames import Command, Tick, Trace
 from pico_stack.geometry import Pose2
-from pico_stack.timing import StepTiming
 
 __all__ = ["EventKind", "Outcome", "SimEvent", "Stack", "TickRecord"]
 

@@ -14,7 +14,6 @@ from numpy.typing import NDArray
 
 from pico_stack.frames import readonly
 from pico_stack.geometry import Pose2
-from pico_stack.timing import ComputeTime
 
 __all__ = [
     "Cabinet",
@@ -275,8 +274,9 @@ class Scenario:
     source: str = ""
     stack: str | None = None
     params: tuple[tuple[str, str], ...] = field(default=())
-    #: the compute-time model a recording of this scenario uses unless told otherwise
-    compute_time: ComputeTime | None = None
+    #: the compute-time model a recording uses unless told otherwise ("fixed:120ms"; its
+    #: syntax is the tool's, pico_replay.run.timing.parse_compute_time)
+    compute_time: str | None = None
 
     def __post_init__(self) -> None:
         if self.finish_line is not None:

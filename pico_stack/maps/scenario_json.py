@@ -24,6 +24,7 @@ Moving objects use the keys of the 2020 simulator config (tue-robotics/emc_simul
      "stack": "escape-g6",                          optional stack name
      "params": {"perception.min_gap_size": "0.5"},  optional overrides, dotted key -> value
      "compute_time": "fixed:120ms"}                 optional: none, fixed:DURATION, measured[:xF]
+                                                    (checked by the tool, as stack and params)
 
 Poses are metres and radians in the map frame; every coordinate and size is below 10⁶ m. A fixed
 start must lie inside the map's bounds and not outside its walls
@@ -53,7 +54,6 @@ from pico_stack.maps.model import (
     VectorMap,
     WaypointGraph,
 )
-from pico_stack.timing import ComputeTime, ComputeTimeError, ComputeTimeKind, parse_compute_time
 
 __all__ = [
     "LOOP_HZ_RANGE",
@@ -310,24 +310,7 @@ class _RunSettings(TypedDict):
     seed: int
     stack: str | None
     params: tuple[tuple[str, str], ...]
-    compute_time: ComputeTime | None
-
-
-def _compute_time(doc: Doc, value: object) -> ComputeTime | None:
-    """A scenario's ``compute_time`` (``recorded`` needs a log, which a scenario cannot name)."""
-    if value is None:
-        return None
-    text = doc.string(value, "compute_time")
-    try:
-        model = parse_compute_time(text)
-    except ComputeTimeError as err:
-        doc.fail("compute_time", str(err))
-    if model.kind is ComputeTimeKind.recorded:
-        doc.fail(
-            "compute_time",
-            f"{text!r}: a scenario cannot name a log; use pico record --compute-time {text}",
-        )
-    return model
+    compute_time: str | None
 
 
 def _run_settings(doc: Doc, d: dict[str, object]) -> _RunSettings:
@@ -380,7 +363,11 @@ def _run_settings(doc: Doc, d: dict[str, object]) -> _RunSettings:
         seed=seed,
         stack=stack,
         params=tuple(sorted(params.items())),
-        compute_time=_compute_time(doc, d.get("compute_time")),
+        compute_time=(
+            doc.string(d["compute_time"], "compute_time")
+            if d.get("compute_time") is not None
+            else None
+        ),
     )
 
 
@@ -441,7 +428,7 @@ def scenario_to_dict(
         out["stack"] = scenario.stack
     out["params"] = dict(scenario.params)
     if scenario.compute_time is not None:
-        out["compute_time"] = str(scenario.compute_time)
+        out["compute_time"] = scenario.compute_time
     return out
 
 

@@ -104,7 +104,7 @@ class EscapeStack:
     state: EscapeStackState = field(default_factory=EscapeStackState)
     world_model: WorldModelComponent = update_world_model
 
-    #: The parts a timing wrapper times (pico_stack.timing.TimedStack), in the order of a step.
+    #: The parts a timing wrapper times (pico_replay.run.timing.TimedStack), in the order of a step.
     timed_components: ClassVar[tuple[str, ...]] = (
         "perception",
         "world_model",

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from pico_replay.log.metadata import Mission, RunMetadata, Source
 from pico_replay.log.writer import Compression, LogWriter
 from pico_replay.run.records import EventKind, SimEvent, TickRecord
+from pico_replay.run.timing import StepTiming
 from pico_stack.frames import (
     Command,
     DebugGeometry,
@@ -23,7 +24,6 @@ from pico_stack.frames import (
     Trace,
 )
 from pico_stack.geometry import Pose2
-from pico_stack.timing import StepTiming
 
 PERIOD_NS = 50_000_000  # 20 Hz
 STATES = ("FindWall", "FollowWall", "GoToGap")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 import time
 from pathlib import Path
 
@@ -12,17 +13,11 @@ from typer.testing import CliRunner
 
 from pico_replay.cli import app
 from pico_replay.log.reader import LogReader
-from pico_replay.record import load_scenario, record
+from pico_replay.record import load_scenario, prepare_run, record
 from pico_replay.run.compute import ComputeCost, RateSchedule
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.scripted import CommandScript
-from pico_replay.sim import cycle_time_ns, cycles_until
-from pico_replay.timing import timed
-from pico_stack.errors import MapError
-from pico_stack.frames import Command, Tick, Trace
-from pico_stack.geometry import Pose2
-from pico_stack.maps.files import read_scenario
-from pico_stack.timing import (
+from pico_replay.run.timing import (
     ComputeTime,
     ComputeTimeError,
     ComputeTimeKind,
@@ -30,6 +25,13 @@ from pico_stack.timing import (
     TimedStack,
     parse_compute_time,
 )
+from pico_replay.sim import cycle_time_ns, cycles_until
+from pico_replay.timing import timed
+from pico_stack.errors import MapError
+from pico_stack.frames import Command, Tick, Trace
+from pico_stack.geometry import Pose2
+from pico_stack.maps.files import read_scenario
+from pico_stack.maps.model import Scenario
 from tests.pico_replay.run.test_lockstep import scenario
 
 MAPS = Path(__file__).resolve().parents[3] / "maps"
@@ -202,10 +204,8 @@ def test_escape_failure_at_150_ms_a_step_runs_at_one_over_150_ms_and_acts_late()
     assert free[1].ground_truth != free[0].ground_truth  # without the model: the next cycle
 
 
-def _stack(sc: object) -> object:
-    from pico_replay.record import prepare_run
-
-    return prepare_run(sc).stack  # type: ignore[arg-type]
+def _stack(sc: Scenario) -> object:
+    return prepare_run(sc).stack
 
 
 def test_a_command_lands_at_the_first_cycle_after_the_step_ends() -> None:
@@ -223,24 +223,37 @@ def test_a_command_lands_at_the_first_cycle_after_the_step_ends() -> None:
 def test_scenario_compute_time_is_validated_and_used(tmp_path: Path) -> None:
     data = json.loads(FAILURE.read_text())
     data["map"] = str((FAILURE.parent / data["map"]).resolve())
+    runner = CliRunner()
     for value, says in [
         ("fast", "compute_time: 'fast': expected none"),
         (120, "compute_time: expected a string"),
+        ("fixed:1h", "compute_time: 'fixed:1h': expected fixed:DURATION with a unit"),
         ("recorded:x.mcap", "compute_time: 'recorded:x.mcap': a scenario cannot name a log"),
     ]:
         bad = tmp_path / "bad.scenario.json"
         bad.write_text(json.dumps({**data, "compute_time": value}))
-        with pytest.raises(MapError, match=f"^{bad}: {says}"):
-            read_scenario(bad)
+        with pytest.raises(MapError, match=f"^{re.escape(str(bad))}: {re.escape(says)}"):
+            prepare_run(read_scenario(bad))  # every check pico record and pico map check make
+        res = runner.invoke(app, ["record", str(bad), "-o", str(tmp_path / "x.mcap")])
+        assert res.exit_code == 2
+        assert len(res.output.strip().splitlines()) == 1
+        assert says in res.output
+        assert not (tmp_path / "x.mcap").exists()
     good = tmp_path / "slow.scenario.json"
     good.write_text(json.dumps({**data, "compute_time": "fixed:120ms"}))
     sc = read_scenario(good)
-    assert sc.compute_time == ComputeTime(ComputeTimeKind.fixed, fixed_ns=120_000_000)
+    assert sc.compute_time == "fixed:120ms"
     out = record(sc, tmp_path / "slow.mcap", duration_s=1.0)
     with LogReader(out.path) as reader:
         assert reader.metadata().extra["compute_time"] == "fixed:120ms"
         ticks = list(reader.ticks())
+        # the attached scenario leaves the model to the metadata (older pico_stacks read it)
+        assert "compute_time" not in json.loads(reader.attachment("scenario.json"))
     assert [r.tick.t_ns for r in ticks] == [k * 120_000_000 for k in range(9)]
+    # an explicit model wins over the scenario's
+    out = record(sc, tmp_path / "free.mcap", duration_s=1.0, compute_time=ComputeTime())
+    with LogReader(out.path) as reader:
+        assert reader.summary().tick_count == 20
 
 
 def test_profile_and_diff_performance_cli(tmp_path: Path) -> None:

@@ -9,15 +9,19 @@ functions". Two things here make that reproducible:
 
 * :class:`TimedStack` wraps a stack (the Gymnasium-wrapper idea of STYLE.md: timing wraps, it
   does not intrude) and measures each component with an *injected* clock (integer ns), read
-  once at the start of a step and once after each component; this package never reads the wall
-  clock itself. A stack names its timed components in the class
-  attribute ``timed_components`` (dataclass fields holding callables); a stack without it is
-  timed as a whole.
+  once at the start of a step and once after each component; the lockstep driver never reads
+  the wall clock itself (:mod:`pico_replay.timing` injects ``time.perf_counter_ns``). A stack
+  names its timed components in the class attribute ``timed_components`` (dataclass fields
+  holding callables); a stack without it (another stack, or a git revision of ``pico_stack``
+  from before timing) is timed as a whole.
 * :class:`ComputeTime` is the model of how much simulated time a step costs, chosen per run:
   ``none`` (free, the default), ``fixed:80ms``, ``recorded:LOG`` (what each tick cost in another
   log), ``measured[:xF]`` (the measured wall time of each step, times ``F``). The lockstep driver
   of ``pico_replay`` charges it, the way ``emc::Rate`` (``ros::Rate``) lets a slow iteration start
   the next one late.
+
+All of it is on the tool side, so that ``pico replay --rev`` still runs the ``pico_stack`` of a
+revision that predates it.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from decimal import Decimal, InvalidOperation
 from enum import StrEnum
 from typing import Any, Final, NamedTuple
 
-from pico_stack.errors import PicoError
+from pico_replay.errors import PicoError
 from pico_stack.frames import Command, Tick, Trace
 
 __all__ = [
