@@ -1,8 +1,8 @@
 """Cost of timing every component of the escape stack, against the stack's own tick.
 
-Every recording and replay wraps the stack in :class:`pico_replay.run.timing.TimedStack` (two clock
-readings around the step and around each of its five components, ``time.perf_counter_ns``), so
-the wrapper must not slow the stack it measures. Records the ticks of closed-loop runs of the
+Every recording and replay wraps the stack in :class:`pico_replay.run.timing.TimedStack` (a
+``time.perf_counter_ns`` reading at the start of the step and after each of its five
+components), so the wrapper must not slow the stack it measures. Records the ticks of closed-loop runs of the
 bundled escape rooms (as bench/stack.py does), then replays them on one core through untimed and
 timed stacks in alternating blocks (untimed, timed, timed, untimed, ...), a fresh stack per
 block, each block timed in CPU time of this process (``time.process_time``: on a shared machine,

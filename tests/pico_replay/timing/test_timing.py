@@ -124,6 +124,14 @@ def test_timed_stack_times_each_component_with_the_injected_clock(
     assert stack.perception is not wrapped.stack.perception  # the original is left alone
 
 
+def test_a_stack_without_timed_components_is_timed_as_a_whole() -> None:
+    script = CommandScript([Command(vx=0.1)])  # (not a dataclass, names no components)
+    wrapped = TimedStack(script, _Clock(7))
+    assert wrapped.step(Tick(0, 0, None, None)) == (Command(vx=0.1), Trace())
+    assert wrapped.last_timing == StepTiming(7)
+    assert wrapped.ticks == script.ticks  # the same stack, stepped through the wrapper
+
+
 class SleepyStack:
     """A stack whose every step sleeps ``sleep_s`` of wall time (a slow computer)."""
 
