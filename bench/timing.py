@@ -1,17 +1,18 @@
 """Cost of timing every component of the escape stack, against the stack's own tick.
 
 Every recording and replay wraps the stack in :class:`pico_replay.run.timing.TimedStack` (a
-``time.perf_counter_ns`` reading at the start of the step and after each of its five
-components), so the wrapper must not slow the stack it measures. Records the ticks of closed-loop runs of the
+``time.perf_counter_ns`` reading at the start of the step and after each of its five components), so
+the wrapper must not slow the stack it measures. Records the ticks of closed-loop runs of the
 bundled escape rooms (as bench/stack.py does), then replays them on one core through untimed and
-timed stacks in alternating blocks (untimed, timed, timed, untimed, ...), a fresh stack per
-block, each block timed in CPU time of this process (``time.process_time``: on a shared machine,
-other processes then count far less than in wall time). The overhead is the median over pairs of
-neighbouring blocks of timed / untimed - 1, so drift of the machine hits both sides of a pair
-alike; the best block of each is reported too. ``--check`` exits 1 when the overhead is over its
-target of 3 % of the untimed tick.
+timed stacks in alternating blocks (untimed, timed, timed, untimed, ...), a fresh stack per block,
+each block timed in CPU time of this process (``time.process_time``: on a shared machine, other
+processes then count far less than in wall time). The overhead is the median over pairs of
+neighbouring blocks of timed / untimed - 1, so drift of the machine hits both sides of a pair alike;
+the best block of each is reported too. ``--check`` exits 1 when the overhead is over its target of
+3 % of the untimed tick.
 
     python bench/timing.py [--json] [--check] [--blocks 30] [--seconds 5]
+
 """
 
 from __future__ import annotations
