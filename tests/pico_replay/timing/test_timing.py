@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import re
@@ -13,6 +14,7 @@ from typer.testing import CliRunner
 
 from pico_replay.cli import app
 from pico_replay.log.reader import LogReader
+from pico_replay.log.writer import LogWriter
 from pico_replay.record import load_scenario, prepare_run, record
 from pico_replay.run.compute import ComputeCost, RateSchedule
 from pico_replay.run.lockstep import simulate
@@ -289,6 +291,16 @@ def test_profile_and_diff_performance_cli(tmp_path: Path) -> None:
     assert "world_model" in text.stdout
     missing = runner.invoke(app, ["profile", str(tmp_path / "nope.mcap")])
     assert missing.exit_code == 3
+    untimed = tmp_path / "untimed.mcap"  # a log written before step timing existed
+    with LogReader(log) as reader, LogWriter(untimed, metadata=reader.metadata()) as writer:
+        for r in reader.ticks():
+            writer.write_tick(dataclasses.replace(r, timing=None))
+    old = runner.invoke(app, ["profile", str(untimed)])
+    assert old.exit_code == 3
+    assert "has no /stack/timing topic" in old.output
+    no_gate = runner.invoke(app, ["replay", str(untimed), "--diff", "--max-slowdown", "2"])
+    assert no_gate.exit_code == 3  # nothing to gate on is not a pass
+    assert runner.invoke(app, ["replay", str(untimed), "--diff"]).exit_code == 0
     res = runner.invoke(app, ["replay", str(log), "--diff", "--json"])
     assert res.exit_code == 0, res.output
     perf = json.loads(res.stdout)["performance"]
@@ -318,10 +330,6 @@ def test_step_timing_is_not_part_of_the_self_check(tmp_path: Path) -> None:
 def test_max_slowdown_gates_a_candidate_slower_than_its_baseline(tmp_path: Path) -> None:
     """A baseline whose recorded steps were 1000x faster than any replay can be: the candidate
     is a regression with --max-slowdown, and only with it."""
-    import dataclasses
-
-    from pico_replay.log.writer import LogWriter
-
     log = tmp_path / "run.mcap"
     record(load_scenario(FAILURE), log, duration_s=2.0)
     fast = tmp_path / "fast.mcap"
