@@ -197,6 +197,9 @@ def _timed_component(
     return timed
 
 
+_new_timing: Final = tuple.__new__
+
+
 class TimedStack:
     """``stack`` with every step and every component of ``timed_components`` timed by ``clock``.
 
@@ -225,12 +228,14 @@ class TimedStack:
 
     def step(self, tick: Tick) -> tuple[Command, Trace]:
         times = self._times
-        times[:] = self._zero
+        if times:
+            times[:] = self._zero
         clock = self._clock
         start = self._mark[0] = clock()
         command, trace = self.stack.step(tick)
         total = clock() - start
-        self.last_timing = StepTiming(total, self.names, tuple(times))
+        # (tuple.__new__ skips the Python-level __new__ a named tuple has: this runs every tick)
+        self.last_timing = _new_timing(StepTiming, (total, self.names, tuple(times), 0))
         return command, trace
 
     def __getattr__(self, name: str) -> Any:
