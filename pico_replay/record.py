@@ -20,6 +20,7 @@ a best-effort basis (if it lands inside a write, the last tick may be incomplete
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -34,7 +35,14 @@ from pico_replay.log.writer import Compression, LogWriter
 from pico_replay.run.guard import build_guarded
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack
+from pico_replay.run.timing import (
+    ComputeTime,
+    ComputeTimeError,
+    ComputeTimeKind,
+    parse_compute_time,
+)
 from pico_replay.sim.world import build_world
+from pico_replay.timing import COMPUTE_TIME_FIELD, compute_cost, timed
 from pico_stack.errors import MapError, ParamError, PicoError, RegistryError
 from pico_stack.geometry import Pose2
 from pico_stack.maps.files import read_scenario
@@ -56,6 +64,7 @@ __all__ = [
     "prepare_run",
     "record",
     "scenario_attachments",
+    "scenario_compute_time",
     "stack_for",
 ]
 
@@ -173,7 +182,11 @@ def prepare_run(
 
 
 def scenario_attachments(scenario: Scenario) -> dict[str, bytes]:
-    """The JSON attachments that let a log rebuild ``scenario`` on its own."""
+    """The JSON attachments that let a log rebuild ``scenario`` on its own. Its compute-time
+    model is left out: the one a run used is in the log's metadata (``compute_time``), and the
+    scenario stays readable by the ``pico_stack`` of older revisions (``pico replay --rev``)."""
+    if getattr(scenario, "compute_time", None) is not None:
+        scenario = dataclasses.replace(scenario, compute_time=None)
     out = {
         "scenario.json": scenario_to_json(scenario, "map.json", "waypoints.json").encode(),
         "map.json": vector_map_to_json(scenario.map).encode(),
@@ -191,12 +204,14 @@ def _mission(kind: MissionKind) -> Mission | None:
 
 
 def _check_scenario_stack(scenario: Scenario, registry: Registry | None) -> None:
-    """The scenario's own ``stack`` and ``params`` resolve; errors name the scenario file."""
+    """The scenario's own ``stack``, ``params`` and ``compute_time`` are valid; errors name the
+    scenario file."""
     label = scenario.source or scenario.name
     try:
         StackSpec(params=scenario.params).resolved_params()
     except ParamError as err:
         raise MapError(f"{label}: params: {err}") from err
+    scenario_compute_time(scenario)
     if scenario.stack is not None:
         try:
             (registry if registry is not None else default_registry()).resolve(
@@ -204,6 +219,26 @@ def _check_scenario_stack(scenario: Scenario, registry: Registry | None) -> None
             )
         except RegistryError as err:
             raise MapError(f"{label}: stack: {err}") from err
+
+
+def scenario_compute_time(scenario: Scenario) -> ComputeTime | None:
+    """The compute-time model ``scenario`` asks for (``None``: none named); a bad one is a
+    :class:`MapError` naming the file and the field. ``recorded`` is refused: a scenario cannot
+    name the log to take the times from."""
+    text = getattr(scenario, "compute_time", None)  # (a pico_stack from before the field)
+    if text is None:
+        return None
+    label = scenario.source or scenario.name
+    try:
+        model = parse_compute_time(text)
+    except ComputeTimeError as err:
+        raise MapError(f"{label}: compute_time: {err}") from err
+    if model.kind is ComputeTimeKind.recorded:
+        raise MapError(
+            f"{label}: compute_time: {text!r}: a scenario cannot name a log; "
+            f"use pico record --compute-time {text}"
+        )
+    return model
 
 
 def record(
@@ -220,22 +255,27 @@ def record(
     progress: Callable[[Progress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     prepared: PreparedRun | None = None,
+    compute_time: ComputeTime | None = None,
 ) -> RecordResult:
     """Simulate ``scenario`` with the stack the arguments describe and log the run to ``out``.
 
     ``stack`` defaults as :func:`stack_for` says; ``params`` are ``(dotted key, value)``
     overrides applied after the scenario's own; ``seed`` defaults to the scenario's. A caller
     that has already run :func:`prepare_run` with these arguments passes its result as
-    ``prepared``. Raises ``PicoError`` subclasses for a bad duration, spec, scenario or an
-    existing output.
+    ``prepared``. ``compute_time`` is the compute-time model (default: the scenario's, else
+    ``none``); it is stored in the log's metadata, and every step's measured time and charged
+    cost go to ``/stack/timing``. Raises ``PicoError`` subclasses for a bad duration, spec,
+    scenario, compute-time log or an existing output.
     """
     check_duration(duration_s)
+    model = compute_time or scenario_compute_time(scenario) or ComputeTime()
+    cost = compute_cost(model)
     if prepared is None:
         prepared = prepare_run(
             scenario, stack=stack, components=components, params=params, seed=seed
         )
     spec = prepared.spec
-    robot_stack = prepared.stack
+    robot_stack = timed(prepared.stack)
     root_seed = spec.seed
     commit, dirty = git_revision(Path(pico_stack.__file__).parent)
     metadata = RunMetadata(
@@ -247,10 +287,13 @@ def record(
         git_commit=commit,
         git_dirty=dirty,
         # A re-simulation of this run (closed-loop replay) ends where the recording did.
-        extra={"duration_s": repr(float(duration_s))} if duration_s is not None else {},
+        extra={
+            **({"duration_s": repr(float(duration_s))} if duration_s is not None else {}),
+            COMPUTE_TIME_FIELD: str(model),
+        },
     )
     end_s = scenario.time_limit_s if duration_s is None else min(duration_s, scenario.time_limit_s)
-    run = simulate(scenario, robot_stack, seed=root_seed, duration_s=duration_s)
+    run = simulate(scenario, robot_stack, seed=root_seed, duration_s=duration_s, compute=cost)
     started = time.perf_counter()
     interrupted = False
     with LogWriter(

@@ -48,6 +48,8 @@ from pico_replay.log.writer import LogWriter
 from pico_replay.run.guard import build_guarded
 from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack, TickRecord
+from pico_replay.run.timing import ComputeTime, StepTiming
+from pico_replay.timing import COMPUTE_TIME_FIELD, replay_cost, timed
 from pico_stack.maps.model import Scenario, VectorMap, WaypointGraph
 from pico_stack.maps.scenario_json import scenario_from_dict
 from pico_stack.maps.vector_json import parse_vector_map
@@ -339,7 +341,18 @@ def replay_ticks(
                     stack.step(old.tick)
             held.clear()
         command, trace = stack.step(record.tick)
-        yield dataclasses.replace(record, command=command, trace=trace)
+        timing = _timing(stack, record)
+        yield dataclasses.replace(record, command=command, trace=trace, timing=timing)
+
+
+def _timing(stack: Stack, record: TickRecord) -> StepTiming | None:
+    """The candidate's measured step, charged what the recorded tick was charged (open loop
+    keeps the recorded schedule, so the log's compute-time model still describes it)."""
+    timing = getattr(stack, "last_timing", None)
+    if not isinstance(timing, StepTiming):
+        return None
+    cost = record.timing.cost_ns if record.timing is not None else 0
+    return timing._replace(cost_ns=cost) if cost else timing
 
 
 # -- one side, in process or from a revision ----------------------------------------------------
@@ -397,17 +410,24 @@ def run_in_process(
     out: Path | None = None,
     force: bool = False,
     allow_incomplete: bool = False,
+    compute_time: ComputeTime | None = None,
 ) -> SideRun:
     """Run ``side`` (working tree) on ``log``; write its log to ``out`` when given.
 
     An incomplete log raises :class:`~pico_replay.errors.IncompleteLogError` unless
-    ``allow_incomplete``; then the log written says it was made from an incomplete log."""
+    ``allow_incomplete``; then the log written says it was made from an incomplete log. A
+    closed-loop run charges ``compute_time`` per step, by default what the log's own steps were
+    charged (:func:`pico_replay.timing.replay_cost`)."""
     with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         metadata = reader.metadata()
         spec = resolve_spec(metadata.stack, side, log)
         world = known_world(reader)
-        stack = _build(spec, world)
+        stack: Stack = timed(_build(spec, world))
         if closed_loop:
+            cost = replay_cost(log, metadata, compute_time)
+            metadata = dataclasses.replace(
+                metadata, extra={**metadata.extra, COMPUTE_TIME_FIELD: str(cost.model)}
+            )
             if metadata.source is not Source.sim or world.scenario is None:
                 raise ReplayError(
                     f"{log}: --closed-loop needs a simulated log with its scenario attached"
@@ -415,7 +435,11 @@ def run_in_process(
             if window is not None and (window.start is not None or window.end is not None):
                 raise ReplayError("--from/--to apply to open-loop replay only")
             sim = simulate(
-                world.scenario, stack, seed=spec.seed, duration_s=_recorded_duration(metadata)
+                world.scenario,
+                stack,
+                seed=spec.seed,
+                duration_s=_recorded_duration(metadata),
+                compute=cost,
             )
             records_iter: Iterator[TickRecord] = iter(sim)
         else:
@@ -532,6 +556,7 @@ def run_from_revision(
     out: Path | None = None,
     force: bool = False,
     allow_incomplete: bool = False,
+    compute_time: ComputeTime | None = None,
 ) -> SideRun:
     """Run ``side`` with the stack of revision ``side.rev`` in a subprocess; read its log back."""
     assert side.rev is not None
@@ -543,6 +568,7 @@ def run_from_revision(
         args += side.to_args() + (window or Window()).to_args()
         args += ["--closed-loop"] if closed_loop else []
         args += ["--allow-incomplete"] if allow_incomplete else []
+        args += ["--compute-time", str(compute_time)] if compute_time is not None else []
         args += ["--force"] if force or out is None else []
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([str(shim), *filter(None, [env.get("PYTHONPATH")])])
@@ -575,11 +601,13 @@ def run_side(
     out: Path | None = None,
     force: bool = False,
     allow_incomplete: bool = False,
+    compute_time: ComputeTime | None = None,
 ) -> SideRun:
     """Run one side on ``log``: in process for the working tree, in a subprocess for a revision.
 
     An incomplete log raises :class:`~pico_replay.errors.IncompleteLogError` unless
-    ``allow_incomplete``; then :attr:`SideRun.incomplete` says why it is incomplete."""
+    ``allow_incomplete``; then :attr:`SideRun.incomplete` says why it is incomplete.
+    ``compute_time`` overrides the compute-time model of a closed-loop run."""
     runner = run_from_revision if side.rev else run_in_process
     return runner(
         log,
@@ -589,6 +617,7 @@ def run_side(
         out=out,
         force=force,
         allow_incomplete=allow_incomplete,
+        compute_time=compute_time,
     )
 
 

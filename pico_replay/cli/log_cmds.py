@@ -90,6 +90,14 @@ def record(
     ] = None,
     compression: Annotated[CompressionChoice, typer.Option()] = CompressionChoice.zstd,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing log.")] = False,
+    compute_time: Annotated[
+        str | None,
+        typer.Option(
+            "--compute-time",
+            help="Simulated time a stack step costs: none, fixed:80ms, recorded:LOG or "
+            "measured[:xF] (default: the scenario's, else none).",
+        ),
+    ] = None,
 ) -> None:
     """Simulate a scenario in closed loop with a stack and record the run to an MCAP log."""
     from rich.progress import BarColumn, Progress, TextColumn
@@ -99,6 +107,7 @@ def record(
     from pico_replay.record import Progress as RunProgress
     from pico_replay.record import check_duration, load_scenario, prepare_run
     from pico_replay.record import record as record_run
+    from pico_replay.timing import parse_option
 
     check_duration(duration)
     scenario = resolve_scenario(scenario)
@@ -108,6 +117,7 @@ def record(
     check_outputs(
         {"-o": out}, inputs=[scenario, *([map_] if map_ else [])], force=force, logs=["-o"]
     )
+    model = parse_option(compute_time) if compute_time is not None else None
     components = dict(key_values(component, "--component"))
     params = key_values(set_, "--set")
     loaded = load_scenario(scenario, map_path=map_, start=_start(start))
@@ -162,6 +172,7 @@ def record(
                 progress=on_progress,
                 should_stop=lambda: stop_requested is not None,
                 prepared=prepared,
+                compute_time=model,
             )
     finally:
         for sig, handler in previous.items():

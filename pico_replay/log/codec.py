@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from pico_replay.errors import LogError
 from pico_replay.log import schema
 from pico_replay.run.records import EventKind, SimEvent, TickRecord
+from pico_replay.run.timing import StepTiming
 from pico_stack.frames import (
     DEBUG_SHAPES,
     Command,
@@ -45,6 +46,7 @@ from pico_stack.geometry import Pose2
 __all__ = [
     "EncodedMessage",
     "decode_group",
+    "decode_timing",
     "encode_messages",
     "encode_record",
     "ns_from_stamp",
@@ -318,12 +320,14 @@ def decode_group(messages: Sequence[tuple[str, bytes | memoryview]]) -> TickReco
     if schema.GROUND_TRUTH in by_topic:
         x, y = _decode_pose_stamped_xy(by_topic[schema.GROUND_TRUTH])
         ground_truth = Pose2(x, y, t.ground_truth_yaw)
+    timing = decode_timing(by_topic[schema.TIMING]) if schema.TIMING in by_topic else None
     return TickRecord(
         tick=Tick(index, t_ns, laser, odom),
         command=command,
         trace=Trace(pose=pose, fsm=fsm, links=links, debug=debug),
         ground_truth=ground_truth,
         events=tuple(events),
+        timing=timing,
     )
 
 
@@ -341,6 +345,7 @@ def undecodable_topic(messages: Sequence[tuple[str, bytes | memoryview]]) -> str
         schema.DEBUG: _decode_debug,
         schema.GROUND_TRUTH: _decode_pose_stamped_xy,
         schema.EVENTS: decode_event,
+        schema.TIMING: decode_timing,
     }
     for topic, data in messages:
         decode = decoders.get(topic)
@@ -353,6 +358,42 @@ def undecodable_topic(messages: Sequence[tuple[str, bytes | memoryview]]) -> str
     return None
 
 
+def decode_timing(data: bytes | memoryview) -> StepTiming:
+    """Decode one ``/stack/timing`` message (the inverse of :func:`_timing_body`)."""
+    if not _is_le(data):
+        m = _deserialize(data, "pico_msgs/msg/StackTiming")
+        if len(m.components) != len(m.component_ns):
+            raise ValueError("a StackTiming has as many components as times")
+        return StepTiming(
+            int(m.total_ns),
+            tuple(str(n) for n in m.components),
+            tuple(int(v) for v in m.component_ns),
+            int(m.cost_ns),
+        )
+    body = bytes(data[4:])  # offsets below are relative to the CDR body
+    (total,) = _I64.unpack_from(body, 8)
+    (count,) = _U32.unpack_from(body, 16)
+    offset = 20
+    names = []
+    for _ in range(count):
+        name, offset = _read_string(body, offset, offset)
+        names.append(name)
+    offset += -offset % 4
+    (n,) = _U32.unpack_from(body, offset)
+    offset += 4
+    if n != count:
+        raise ValueError("a StackTiming has as many components as times")
+    if n:
+        offset += -offset % 8
+    values = struct.unpack_from(f"<{n}q", body, offset)
+    offset += 8 * n
+    offset += -offset % 8
+    (cost,) = _I64.unpack_from(body, offset)
+    if offset + 8 != len(body):
+        raise ValueError("trailing bytes after a StackTiming")
+    return StepTiming(total, tuple(names), values, cost)
+
+
 # -- fixed-layout decoders ------------------------------------------------------------------------
 #
 # The hot messages of every tick are decoded with struct instead of the generic rosbags
@@ -363,6 +404,7 @@ def undecodable_topic(messages: Sequence[tuple[str, bytes | memoryview]]) -> str
 
 _CDR_LE: Final = b"\x00\x01"
 _U32: Final = struct.Struct("<I")
+_I64: Final = struct.Struct("<q")
 _F64X2: Final = struct.Struct("<2d")
 _TWIST: Final = struct.Struct("<6d")
 _TICK: Final = struct.Struct("<QiI?3xiI4x4d?3xiI4x5d")
@@ -678,6 +720,35 @@ def _f8(array: NDArray[Any]) -> bytes:
     return np.ascontiguousarray(array, dtype=_F8).tobytes()
 
 
+@functools.lru_cache(maxsize=64)
+def _timing_names(names: tuple[str, ...]) -> tuple[bytes, int]:
+    """The ``components`` sequence of a pico_msgs/StackTiming (it starts at relative offset 16,
+    after the stamp and total_ns) and the relative offset after it (names repeat every tick)."""
+    out, offset = _U32.pack(len(names)), 20
+    for name in names:
+        part, offset = _cdr_string(name, offset)
+        out += part
+    return out, offset
+
+
+def _timing_body(timing: StepTiming) -> bytes:
+    """A pico_msgs/StackTiming after its stamp."""
+    names, offset = _timing_names(timing.names)
+    values = timing.component_ns
+    n = len(values)
+    if n != len(timing.names):
+        raise ValueError("a StepTiming has as many components as times")
+    pad = -offset % 4
+    parts = [_I64.pack(timing.total_ns), names, bytes(pad), _U32.pack(n)]
+    offset += pad + 4
+    if n:
+        pad = -offset % 8
+        parts += [bytes(pad), struct.pack(f"<{n}q", *values)]
+        offset += pad + 8 * n
+    parts += [bytes(-offset % 8), _I64.pack(timing.cost_ns)]
+    return b"".join(parts)
+
+
 def _event_body(event: SimEvent) -> bytes:
     kind, offset = _cdr_string(event.kind.value, 8)
     detail, _ = _cdr_string(event.detail, offset)
@@ -699,6 +770,7 @@ _TOPICS: Final = tuple(schema.TOPIC_TYPES)
     _S_DEBUG,
     _S_GROUND_TRUTH,
     _S_EVENTS,
+    _S_TIMING,
 ) = (
     _TOPICS.index(topic)
     for topic in (
@@ -714,6 +786,7 @@ _TOPICS: Final = tuple(schema.TOPIC_TYPES)
         schema.DEBUG,
         schema.GROUND_TRUTH,
         schema.EVENTS,
+        schema.TIMING,
     )
 )
 #: A channel as a packer uses it: its id and its message index in the open chunk (flat
@@ -917,6 +990,13 @@ class TickPacker:
             stamp = event.t_ns
             body = _HEAD_TIME.pack(_CDR_HEAD, *divmod(stamp, _NS_PER_S)) + _event_body(event)
             self._bytes(_S_EVENTS, sequence, log_time, stamp if stamp > 0 else 0, body, chunk)
+        timing = record.timing
+        if timing is not None:
+            channel, entries, _ = slots[_S_TIMING] or self._new(_S_TIMING)
+            entries += (log_time, len(chunk))
+            body = _timing_body(timing)
+            chunk += _STAMPED.pack(_OP_MESSAGE, _STAMPED_LENGTH + len(body), channel, head_stamp)
+            chunk += body
 
     def _bytes(
         self,

@@ -274,6 +274,9 @@ class Scenario:
     source: str = ""
     stack: str | None = None
     params: tuple[tuple[str, str], ...] = field(default=())
+    #: the compute-time model a recording uses unless told otherwise ("fixed:120ms"; its
+    #: syntax is the tool's, pico_replay.run.timing.parse_compute_time)
+    compute_time: str | None = None
 
     def __post_init__(self) -> None:
         if self.finish_line is not None:

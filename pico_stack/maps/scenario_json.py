@@ -22,7 +22,9 @@ Moving objects use the keys of the 2020 simulator config (tue-robotics/emc_simul
      "no_return": "emc2020" | "modern",             default emc2020
      "loop_hz": 20, "time_limit_s": 300, "seed": 0,  0.1-1000 Hz, at most 86400 s, < 2**64
      "stack": "escape-g6",                          optional stack name
-     "params": {"perception.min_gap_size": "0.5"}}  optional overrides, dotted key -> value
+     "params": {"perception.min_gap_size": "0.5"},  optional overrides, dotted key -> value
+     "compute_time": "fixed:120ms"}                 optional: none, fixed:DURATION, measured[:xF]
+                                                    (checked by the tool, as stack and params)
 
 Poses are metres and radians in the map frame; every coordinate and size is below 10⁶ m. A fixed
 start must lie inside the map's bounds and not outside its walls
@@ -82,6 +84,7 @@ SCENARIO_KEYS = (
     "seed",
     "stack",
     "params",
+    "compute_time",
 )
 
 FloatArray = NDArray[np.float64]
@@ -307,6 +310,7 @@ class _RunSettings(TypedDict):
     seed: int
     stack: str | None
     params: tuple[tuple[str, str], ...]
+    compute_time: str | None
 
 
 def _run_settings(doc: Doc, d: dict[str, object]) -> _RunSettings:
@@ -359,6 +363,11 @@ def _run_settings(doc: Doc, d: dict[str, object]) -> _RunSettings:
         seed=seed,
         stack=stack,
         params=tuple(sorted(params.items())),
+        compute_time=(
+            doc.string(d["compute_time"], "compute_time")
+            if d.get("compute_time") is not None
+            else None
+        ),
     )
 
 
@@ -418,6 +427,8 @@ def scenario_to_dict(
     if scenario.stack is not None:
         out["stack"] = scenario.stack
     out["params"] = dict(scenario.params)
+    if scenario.compute_time is not None:
+        out["compute_time"] = scenario.compute_time
     return out
 
 
