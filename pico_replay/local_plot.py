@@ -73,6 +73,7 @@ def local_world_image(
     *,
     params: Sequence[tuple[str, str]] = (),
     size_px: int = 600,
+    stack: str | None = None,
     trust_log: bool = False,
     allow_incomplete: bool = False,
 ) -> LocalWorldImage:
@@ -81,7 +82,7 @@ def local_world_image(
     from pico_stack.viz.local_world import plot_local_world
 
     with LogReader(log, allow_incomplete=allow_incomplete) as reader:
-        side = Side(params=tuple(params), trust_log=trust_log)
+        side = Side(stack=stack, params=tuple(params), trust_log=trust_log)
         spec = resolve_spec(reader.metadata().stack, side, log, overridable=False)
         record = _tick_with_scan(reader, tick)
         incomplete = reader.incomplete_reason

@@ -50,6 +50,7 @@ from pico_replay.run.lockstep import simulate
 from pico_replay.run.records import Outcome, Stack, TickRecord
 from pico_replay.run.timing import ComputeTime, StepTiming
 from pico_replay.timing import COMPUTE_TIME_FIELD, replay_cost, timed
+from pico_stack.frames import Trace
 from pico_stack.maps.model import Scenario, VectorMap, WaypointGraph
 from pico_stack.maps.scenario_json import scenario_from_dict
 from pico_stack.maps.vector_json import parse_vector_map
@@ -510,6 +511,12 @@ def _git(root: Path, *args: str) -> str:
 def resolve_revision(rev: str, repo: Path | None = None) -> str:
     """The commit id ``rev`` names in ``repo`` (default: the repository of ``pico_stack``)."""
     root = repo or repository_of_stack()
+    if not root.is_dir():
+        raise ReplayError(f"--repo {root}: no such folder")
+    try:
+        _git(root, "rev-parse", "--git-dir")
+    except ReplayError:
+        raise ReplayError(f"--repo {root}: not a git repository") from None
     try:
         return _git(root, "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}")
     except ReplayError:
@@ -622,14 +629,22 @@ def run_side(
 
 
 def recorded_side(
-    log: Path, window: Window | None = None, *, allow_incomplete: bool = False
+    log: Path,
+    window: Window | None = None,
+    *,
+    allow_incomplete: bool = False,
+    commands_only: bool = False,
 ) -> SideRun:
-    """The log's own recorded ticks as a side (the default baseline), within ``window``."""
+    """The log's own recorded ticks as a side (the default baseline), within ``window``.
+
+    A log without stack outputs (an imported robot log) is refused, unless ``commands_only``:
+    then its recorded commands are what a replay is held to (``--check --stack``)."""
     win = window or Window()
     with LogReader(log, allow_incomplete=allow_incomplete) as reader:
         metadata = reader.metadata()
         reader.require(topics=[schema.TICK])
-        if not any(topic.startswith("/stack/") for topic in reader.summary().topics):
+        stack_outputs = any(topic.startswith("/stack/") for topic in reader.summary().topics)
+        if not stack_outputs and not commands_only:
             raise LogError(
                 f"{log}: records no stack outputs to compare with (an imported robot log?); "
                 "compare two versions instead, e.g. --baseline-rev HEAD"
@@ -706,12 +721,20 @@ class CheckResult:
 
 
 def self_check(recorded: Sequence[TickRecord], replayed: Sequence[TickRecord]) -> CheckResult:
-    """Compare a log's recorded commands and traces with a replay of its own spec, exactly."""
+    """Compare a log's recorded commands and traces with a replay of its own spec, exactly.
+
+    A log that recorded no trace at all (an imported robot run: only its commands) is compared
+    on its commands alone, so ``--check --stack S`` asks whether ``S`` reproduces what the robot
+    sent."""
     missing: tuple[str, ...] = ()
     if len(recorded) != len(replayed):
         missing = (f"recorded {len(recorded)} ticks, replay produced {len(replayed)}",)
+    empty = Trace()
+    fields: tuple[str, ...] = ("command", "trace")
+    if all(record.trace == empty for record in recorded):
+        fields = ("command",)
     for old, new in zip(recorded, replayed, strict=False):
-        for name in ("command", "trace"):
+        for name in fields:
             where = first_difference(getattr(old, name), getattr(new, name), name)
             if where is not None:
                 return CheckResult(

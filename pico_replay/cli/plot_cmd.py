@@ -27,6 +27,13 @@ def plot(
         typer.Option("--set", help="Perception parameter override key=value (repeatable)."),
     ] = None,
     size: Annotated[int, typer.Option(min=100, max=4000, help="Image side in pixels.")] = 600,
+    stack: Annotated[
+        str | None,
+        typer.Option(
+            help="Stack whose perception to draw with, for a log that records none (an imported "
+            "robot log): a registered name or module:attr."
+        ),
+    ] = None,
     force: Annotated[bool, typer.Option(help="Overwrite an existing image.")] = False,
     trust_log: Annotated[
         bool,
@@ -51,6 +58,7 @@ def plot(
         tick,
         params=key_values(set_, "--set"),
         size_px=size,
+        stack=stack,
         trust_log=trust_log,
         allow_incomplete=allow_incomplete,
     )

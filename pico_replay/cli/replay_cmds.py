@@ -167,8 +167,14 @@ def replay(
     from pico_replay.report import junit_xml, print_summary
 
     check_input(log, "log")
-    if check and (diff or closed_loop or rev or baseline_rev or stack or component or set_):
+    if check and (diff or closed_loop or rev or baseline_rev or component or set_):
         raise fail("--check replays the log's own stack: it takes no --diff or overrides", 2)
+    if check and stack and not _records_no_spec(log, allow_incomplete):
+        raise fail(
+            "--check replays the log's own stack; --stack is for a log that records none "
+            "(an imported robot log: then the stack's commands are checked against the robot's)",
+            2,
+        )
     if not diff:
         _diff_only(
             tolerances=tolerances,
@@ -253,7 +259,12 @@ def replay(
             compute_time=model,
         )
     else:
-        base = recorded_side(log, window, allow_incomplete=allow_incomplete)
+        base = recorded_side(
+            log,
+            window,
+            allow_incomplete=allow_incomplete,
+            commands_only=check and stack is not None,
+        )
     incomplete = cand.incomplete or base.incomplete
     warn_incomplete(log, incomplete)
 

@@ -250,6 +250,52 @@ def test_an_imported_robot_log_replays_through_a_named_stack(tmp_path: Path) -> 
     assert len(recorded_side(out).records) == 60
 
 
+def test_an_imported_log_takes_a_stack_in_check_and_plot(tmp_path: Path) -> None:
+    from pico_replay.log.importer import import_bag
+    from tests.pico_replay.log.bag_support import Kind, Messages, robot_run, write
+
+    m = Messages(ros1=True)
+    bag = write(tmp_path / "robot.bag", Kind.ros1, m, robot_run(m, 20))
+    log = tmp_path / "robot.mcap"
+    import_bag(bag, log)
+    # --check on a log without a spec: the advice to pass --stack is one --check accepts.
+    code, _, err = _cli("replay", str(log), "--check")
+    assert code == 2
+    assert "--stack" in err
+    code, out, err = _cli("replay", str(log), "--check", "--stack", "escape")
+    assert code in (0, 1), err  # a verdict on the robot's commands, not a usage error
+    assert "self-check" in out
+    assert "trace" not in out  # an imported log recorded commands only
+    # plot: the same advice, and the option it names.
+    png = tmp_path / "local.png"
+    code, _, err = _cli("plot", str(log), "--tick", "3", "-o", str(png))
+    assert code == 2
+    assert "--stack" in err
+    code, _, err = _cli("plot", str(log), "--tick", "3", "-o", str(png), "--stack", "escape")
+    assert code == 0, err
+    assert png.read_bytes().startswith(b"\x89PNG")
+
+
+def test_check_takes_no_stack_for_a_log_that_records_one(escape_log: Path) -> None:
+    code, _, err = _cli("replay", str(escape_log), "--check", "--stack", "escape")
+    assert code == 2
+    assert "--stack is for a log that records none" in err
+
+
+def test_a_bad_repo_is_named_as_such(escape_log: Path, tmp_path: Path) -> None:
+    missing = tmp_path / "nonexist"
+    code, _, err = _cli(
+        "replay", str(escape_log), "--diff", "--rev", "HEAD", "--repo", str(missing)
+    )
+    assert code == 2
+    assert f"--repo {missing}: no such folder" in err
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    code, _, err = _cli("replay", str(escape_log), "--diff", "--rev", "HEAD", "--repo", str(plain))
+    assert code == 2
+    assert "not a git repository" in err
+
+
 FIXTURES = sorted((Path(__file__).resolve().parents[3] / "fixtures").glob("*.mcap"))
 
 
