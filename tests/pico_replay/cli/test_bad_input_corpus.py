@@ -43,7 +43,7 @@ from pico_replay.log.reader import LogReader
 from pico_replay.log.writer import LogWriter
 from tests.pico_replay.log.bag_support import MS, STRING, Kind, Messages, Msg
 from tests.pico_replay.log.bag_support import write as bag_write
-from tests.pico_replay.log.log_support import synthetic_records, write_log
+from tests.pico_replay.log.log_support import incomplete_copy, synthetic_records, write_log
 from tests.pico_stack.maps.heightmap_support import hospital_image, write_image
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -461,6 +461,18 @@ def _rows() -> list[Case]:
         Case("info-empty-file", "info {corpus}/empty.mcap", 3, "empty file"),
         Case("replay-not-a-log", "replay {corpus}/notalog.mcap", 3, "notalog.mcap"),
         Case("map-check-bad-json", "map check {corpus}/bad_map.json", 2, "bad_map.json"),
+        Case("replay-check-truncated", "replay {corpus}/truncated.mcap --check", 3, "incomplete"),
+        Case("replay-diff-part", "replay {corpus}/cut.mcap.part --diff", 3, "incomplete"),
+        Case("info-gap", "info {corpus}/gap/run.mcap", 3, "tick 20 missing", one_line=False),
+        Case("info-index-flipped", "info {corpus}/index/run.mcap", 3, "CRC", one_line=False),
+        Case("map-check-huge-number", "map check {corpus}/huge.json", 2, "must be finite"),
+        Case("map-check-superscript-key", "map check {corpus}/superscript.json", 2, "door"),
+        Case(
+            "record-5000-digits",
+            "record {corpus}/digits.scenario.json -o {out}/x.mcap",
+            2,
+            "digits.scenario.json",
+        ),
         Case(
             "record-bad-scenario",
             "record {corpus}/bad.scenario.json -o {out}/x.mcap",
@@ -596,6 +608,25 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
     (folder / "notalog.mcap").write_bytes(b"this is not a log\n")
     (folder / "bad_map.json").write_text("{ not json")
     (folder / "bad.scenario.json").write_text('{"name": "bad", "map": 3}')
+    # The log reader's bad input: a tick missing, a byte of the chunk index changed.
+    (folder / "source").mkdir()
+    whole = write_log(folder / "source" / "run.mcap", list(synthetic_records(60)))
+    for kind in ("gap", "index"):
+        (folder / kind).mkdir()
+        incomplete_copy(whole, folder / kind, kind)
+    shutil.rmtree(folder / "source")
+    # The map readers' hostile JSON: numbers beyond a float, keys int() takes oddly.
+    room = json.loads((MAPS / "escape_basic.json").read_text())
+    huge = json.loads(json.dumps(room))
+    huge["points"][0]["x"] = "HUGE"
+    (folder / "huge.json").write_text(json.dumps(huge).replace('"HUGE"', "1e400"))
+    room["door_states"] = {"²": True}
+    (folder / "superscript.json").write_text(json.dumps(room))
+    long_int = json.loads((MAPS / "escape_basic.scenario.json").read_text())
+    long_int["map"] = str((MAPS / long_int["map"]).resolve())
+    (folder / "digits.scenario.json").write_text(
+        json.dumps(long_int).replace('"seed": 1', '"seed": ' + "9" * 5000)
+    )
 
     mounted: list[Path] = []
     ro: Path | None = None
