@@ -209,6 +209,13 @@ class TimedStack:
     as it was; other attributes are read through from the copy."""
 
     def __init__(self, stack: Any, clock: Clock) -> None:
+        # A guarded stack (pico_replay.run.guard) is timed inside its guard, so its components
+        # are still seen, and still named when they raise.
+        from pico_replay.run.guard import GuardedStack  # guard imports the run records
+
+        guard = stack if isinstance(stack, GuardedStack) else None
+        if guard is not None:
+            stack = guard.inner
         names: tuple[str, ...] = tuple(getattr(stack, "timed_components", ()))
         if names and not dataclasses.is_dataclass(stack):
             names = ()  # components can only be swapped in a dataclass stack
@@ -223,7 +230,7 @@ class TimedStack:
                 for slot, name in enumerate(names)
             }
             stack = dataclasses.replace(stack, **proxies)
-        self.stack = stack
+        self.stack: Any = stack if guard is None else GuardedStack(stack, guard.what)
         self.last_timing: StepTiming | None = None
 
     def step(self, tick: Tick) -> tuple[Command, Trace]:

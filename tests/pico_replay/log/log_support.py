@@ -280,3 +280,16 @@ def runs(draw: st.DrawFn) -> list[TickRecord]:
         t += step
         out.append(draw(tick_records(index=i, t_ns=t)))  # indices are contiguous
     return out
+
+
+def untimed_messages(log: Path) -> list[tuple[str, int, int, bytes]]:
+    """Every message of ``log`` but the measured /stack/timing: (topic, log time, sequence,
+    bytes), in file order."""
+    from mcap.reader import make_reader
+
+    with log.open("rb") as f:
+        return [
+            (channel.topic, m.log_time, m.sequence, bytes(m.data))
+            for _, channel, m in make_reader(f).iter_messages(log_time_order=False)
+            if channel.topic != "/stack/timing"
+        ]

@@ -10,8 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from pico_replay.log.reader import LogReader
 from pico_replay.record import load_scenario, record
 from pico_replay.replay import Side, recorded_side, run_side, self_check
+from tests.pico_replay.log.log_support import untimed_messages
 
 MAPS = Path(__file__).resolve().parents[3] / "maps"
 
@@ -51,4 +53,8 @@ def test_hospital_replay_is_byte_identical_across_processes(
             capture_output=True,
             env={**os.environ, "PYTHONHASHSEED": str(k + 3)},
         )
-    assert outs[0].read_bytes() == outs[1].read_bytes()
+    # Byte-identical except /stack/timing, the measured wall time of each step.
+    assert untimed_messages(outs[0]) == untimed_messages(outs[1])
+    with LogReader(outs[0]) as reader, LogReader(outs[1]) as other:
+        assert reader.metadata() == other.metadata()
+        assert reader.attachments() == other.attachments()

@@ -27,6 +27,7 @@ from pico_replay.replay import (
     self_check,
 )
 from pico_stack.frames import Command
+from tests.pico_replay.log.log_support import untimed_messages
 
 runner = CliRunner()
 
@@ -169,24 +170,11 @@ def test_output_log_is_byte_identical_across_processes(escape_log: Path, tmp_pat
             env={**os.environ, "PYTHONHASHSEED": str(outs.index(out) + 7)},
         )
     # Byte-identical except /stack/timing, the measured wall time of each step.
-    assert _untimed_messages(outs[0]) == _untimed_messages(outs[1])
+    assert untimed_messages(outs[0]) == untimed_messages(outs[1])
     with LogReader(outs[0]) as reader, LogReader(outs[1]) as other:
         assert reader.metadata() == other.metadata()
         assert "/stack/timing" in reader.summary().topics
         assert reader.metadata().extra["replay_of"] == escape_log.name
-
-
-def _untimed_messages(log: Path) -> list[tuple[str, int, int, bytes]]:
-    """Every message of ``log`` but the measured /stack/timing: (topic, log time, sequence,
-    bytes), in file order."""
-    from mcap.reader import make_reader
-
-    with log.open("rb") as f:
-        return [
-            (channel.topic, m.log_time, m.sequence, bytes(m.data))
-            for _, channel, m in make_reader(f).iter_messages(log_time_order=False)
-            if channel.topic != "/stack/timing"
-        ]
 
 
 def test_closed_loop_requires_a_sim_log_and_compares_outcomes(escape_log: Path) -> None:
