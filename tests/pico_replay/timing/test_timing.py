@@ -34,6 +34,7 @@ from pico_stack.frames import Command, Tick, Trace
 from pico_stack.geometry import Pose2
 from pico_stack.maps.files import read_scenario
 from pico_stack.maps.model import Scenario
+from tests.pico_replay.log.log_support import untimed_messages
 from tests.pico_replay.run.test_lockstep import scenario
 
 MAPS = Path(__file__).resolve().parents[3] / "maps"
@@ -170,29 +171,16 @@ def test_fixed_and_recorded_runs_are_byte_identical_on_every_other_topic(tmp_pat
     a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
     for out in (a, b):
         record(sc, out, duration_s=4.0, compute_time=fixed)
-    assert _messages(a) == _messages(b)
+    assert untimed_messages(a) == untimed_messages(b)
     # recorded: a run that costs what the fixed run's steps cost is that run again
     again = ComputeTime(ComputeTimeKind.recorded, log=str(a))
     c, d = tmp_path / "c.mcap", tmp_path / "d.mcap"
     for out in (c, d):
         record(sc, out, duration_s=4.0, compute_time=again)
-    assert _messages(c) == _messages(d) == _messages(a)
+    assert untimed_messages(c) == untimed_messages(d) == untimed_messages(a)
     with LogReader(c) as reader:
         assert reader.metadata().extra["compute_time"] == f"recorded:{a}"
         assert [r.timing.cost_ns for r in reader.ticks() if r.timing] == [120_000_000] * 34
-
-
-def _messages(log: Path) -> list[tuple[str, int, int, bytes]]:
-    """Every message of ``log`` but the measured /stack/timing: (topic, log time, sequence,
-    bytes), in file order."""
-    from mcap.reader import make_reader
-
-    with log.open("rb") as f:
-        return [
-            (channel.topic, m.log_time, m.sequence, bytes(m.data))
-            for _, channel, m in make_reader(f).iter_messages(log_time_order=False)
-            if channel.topic != "/stack/timing"
-        ]
 
 
 def test_escape_failure_at_150_ms_a_step_runs_at_one_over_150_ms_and_acts_late() -> None:
