@@ -17,7 +17,7 @@ from pathlib import Path
 from pico_replay.bundled import bundled_scenario
 from pico_replay.diff import diff_runs
 from pico_replay.diff.verdict import DiffResult
-from pico_replay.errors import PicoError
+from pico_replay.errors import OutputError, PicoError
 from pico_replay.files import atomic_write
 from pico_replay.log.reader import LogReader
 from pico_replay.record import load_scenario, record
@@ -55,7 +55,12 @@ def run_demo(
     from pico_replay.rerun_view import write_rrd
 
     scenario_path = bundled_scenario(STORY_SCENARIO)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"{out_dir}: is not a folder")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise OutputError(f"{out_dir}: cannot create the folder: {err.strerror or err}") from err
     stuck_log, fixed_log = out_dir / "stuck.mcap", out_dir / "fixed.mcap"
     diff_json, rrd = out_dir / "diff.json", out_dir / "diff.rrd"
     if not force:

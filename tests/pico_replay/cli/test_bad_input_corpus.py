@@ -465,6 +465,11 @@ def _rows() -> list[Case]:
         Case("replay-diff-part", "replay {corpus}/cut.mcap.part --diff", 3, "incomplete"),
         Case("info-gap", "info {corpus}/gap/run.mcap", 3, "tick 20 missing", one_line=False),
         Case("info-index-flipped", "info {corpus}/index/run.mcap", 3, "CRC", one_line=False),
+        Case("profile-truncated", "profile {corpus}/truncated.mcap", 3, "incomplete"),
+        Case("profile-missing", "profile {corpus}/nope.mcap", 3, "no such file"),
+        Case("golden-coverage-missing", "golden coverage {corpus}/nope", 3, "no such file"),
+        Case("demo-out-is-a-file", "demo {corpus}/map.json", 2, "is not a folder"),
+        Case("demo-out-read-only", "demo {ro}/demo", 2, "cannot create", needs=("ro",)),
         Case("map-check-huge-number", "map check {corpus}/huge.json", 2, "must be finite"),
         Case("map-check-superscript-key", "map check {corpus}/superscript.json", 2, "door"),
         Case(
