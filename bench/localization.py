@@ -11,7 +11,9 @@
 * ``tracking_p95_m`` / ``tracking_p95_heading_deg``: 95th percentile of the position and heading
   error while the stack drives a scripted route through each hospital (uncertain odometry, a
   closed door, three unknown boxes beside the route), from the first confirmed pose on.
-  Targets: 0.10 m and 3°; ``tracking_max_m`` must stay under 0.5 m (no divergence).
+  Targets: 0.10 m and 3°; ``tracking_max_m`` must stay under 0.5 m (no divergence), and
+  ``tracking_routes_done`` says the route was completed in every hospital (per hospital:
+  ``tracking_route_done``); it must be.
 * ``pf_ms_per_update``: mean CPU time of one filter run (:func:`run_filter`, single-threaded
   numpy) at the default particle count, best of three passes over every fifth scan of each
   tracking run (1000-beam simulator scans) against its own map, averaged over the maps. CPU
@@ -20,20 +22,20 @@
 
     python bench/localization.py [--json] [--check] [--runs 50] [--skip-timing] [--maps A,B]
 
-``--check`` exits 1 when a target is missed.
+``--check`` exits 1 when a target is missed, with one line on stderr per missed figure (with
+``--skip-timing`` only the convergence rate has a target).
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from _common import Target, finish, note, parser
 
 from pico_replay.run.lockstep import simulate
 from pico_stack.frames import LaserScan
@@ -210,22 +212,23 @@ def _p95(values: list[float]) -> float:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
-    parser.add_argument("--runs", type=int, default=50, help="convergence runs per map")
-    parser.add_argument("--skip-timing", action="store_true", help="no tracking or timing")
-    parser.add_argument(
+    cli = parser(__doc__)
+    cli.add_argument("--runs", type=int, default=50, help="convergence runs per map")
+    cli.add_argument("--skip-timing", action="store_true", help="no tracking or timing")
+    cli.add_argument(
         "--maps", default="hospital2020,hospital2019", help="comma-separated bundled hospitals"
     )
-    args = parser.parse_args()
+    args = cli.parse_args()
     names = tuple(n for n in args.maps.split(",") if n)
     unknown = sorted(set(names) - set(ROUTES))
     if unknown or not names or args.runs < 1:
         what = f"unknown map {unknown[0]!r}" if unknown else "need at least one map and run"
-        print(f"bench/localization.py: {what}", file=sys.stderr)
+        note(f"bench/localization.py: {what}")
         return 2
-    conv = {name: convergence(name, args.runs) for name in names}
+    conv: dict[str, list[bool]] = {}
+    for name in names:
+        conv[name] = convergence(name, args.runs)
+        note(f"bench/localization.py: {name}: {sum(conv[name])} of {args.runs} runs converged")
     all_conv = [ok for name in names for ok in conv[name]]
     result: dict[str, object] = {
         "convergence_rate": round(sum(all_conv) / len(all_conv), 4),
@@ -233,7 +236,7 @@ def main() -> int:
         "convergence_runs": len(all_conv),
         "target_convergence_rate": TARGET_RATE,
     }
-    missed = result["convergence_rate"] < TARGET_RATE  # type: ignore[operator]
+    targets = [Target("convergence_rate", ">=", TARGET_RATE)]
     if not args.skip_timing:
         pos: list[float] = []
         head: list[float] = []
@@ -245,6 +248,7 @@ def main() -> int:
             head += h
             done[name] = ok
             cost.append(pf_timing(s[::5], name))
+            note(f"bench/localization.py: {name}: tracked {len(p)} ticks, route done {ok}")
         ms = float(np.mean(cost))
         p95, p95_deg = _p95(pos), math.degrees(_p95(head))
         worst = max(pos) if pos else math.inf
@@ -254,6 +258,7 @@ def main() -> int:
                 "tracking_p95_heading_deg": round(p95_deg, 3),
                 "tracking_max_m": round(worst, 4),
                 "tracking_route_done": done,
+                "tracking_routes_done": all(done.values()),
                 "target_tracking_p95_m": TARGET_P95_M,
                 "target_tracking_p95_heading_deg": TARGET_P95_DEG,
                 "target_tracking_max_m": TARGET_MAX_M,
@@ -262,22 +267,19 @@ def main() -> int:
                 "target_pf_ms_per_update": TARGET_MS,
             }
         )
-        missed = (
-            missed
-            or p95 > TARGET_P95_M
-            or p95_deg > TARGET_P95_DEG
-            or worst > TARGET_MAX_M
-            or not all(done.values())
-            or ms > TARGET_MS
-        )
-    if args.json:
-        print(json.dumps(result))
-    else:
+        targets += [
+            Target("tracking_p95_m", "<=", TARGET_P95_M),
+            Target("tracking_p95_heading_deg", "<=", TARGET_P95_DEG),
+            Target("tracking_max_m", "<=", TARGET_MAX_M),
+            Target("tracking_routes_done", "==", True),
+            Target("pf_ms_per_update", "<=", TARGET_MS),
+        ]
+
+    def human() -> None:
         for key, value in result.items():
             print(f"{key}: {value}")
-    if missed:
-        print("bench/localization.py: a target was missed", file=sys.stderr)
-    return 1 if args.check and missed else 0
+
+    return finish(args, result, targets, human, script=__file__)
 
 
 if __name__ == "__main__":

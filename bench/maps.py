@@ -16,7 +16,6 @@ corners (JSON decode and every check). ``--check`` exits 1 when a figure misses 
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -25,6 +24,7 @@ from collections.abc import Callable
 from functools import partial
 
 import numpy as np
+from _common import Target, finish, parser
 from numpy.typing import NDArray
 
 from pico_stack.geometry import polygon_self_intersection
@@ -68,12 +68,10 @@ def best_ms(work: Callable[[], object], repeats: int) -> float:
     return best
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--check", action="store_true", help="exit 1 if a target is missed")
-    parser.add_argument("--repeats", type=int, default=5)
-    args = parser.parse_args()
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--repeats", type=int, default=5)
+    args = cli.parse_args()
     polygons = [star(CORNERS, seed) for seed in range(5)]
     assert all(polygon_self_intersection(p) is None for p in polygons)
     per_polygon = [best_ms(partial(polygon_self_intersection, p), args.repeats) for p in polygons]
@@ -87,10 +85,8 @@ def main() -> None:
         "target_read_ms": TARGET_READ_MS,
         "corners": CORNERS,
     }
-    ok = test_ms <= TARGET_MS and read_ms <= TARGET_READ_MS
-    if args.json:
-        print(json.dumps(result))
-    else:
+
+    def human() -> None:
         print(
             f"self-intersection test: {test_ms:.2f} ms per {CORNERS}-corner polygon "
             f"(target <= {TARGET_MS:g} ms)"
@@ -99,11 +95,13 @@ def main() -> None:
             f"map with a {CORNERS}-corner start area: {read_ms:.2f} ms to read "
             f"(target <= {TARGET_READ_MS:g} ms)"
         )
-        print("targets met" if ok else "a target is MISSED")
-    if args.check and not ok:
-        print("bench/maps.py: a figure is over its target", file=sys.stderr)
-        sys.exit(1)
+
+    targets = [
+        Target("polygon_test_ms_per_1000_corners", "<=", TARGET_MS),
+        Target("map_read_ms_1000_corner_start_area", "<=", TARGET_READ_MS),
+    ]
+    return finish(args, result, targets, human, script=__file__)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -24,15 +24,13 @@ same figures by the wall clock are printed as ``wall_*``):
   target <= 0.3 ms.
 * ``*_budget_ratio``: each of these over the 50 ms loop period, measured in the same run.
 
-``--check`` exits 1 (with one line on stderr) when a target is missed.
+``--check`` exits 1 when a target is missed, with one line on stderr per missed figure.
 
     python bench/planning.py [--json] [--check] [--repeats 5] [--seconds 300] [--cabinets 0,6,3,5]
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
 import time
@@ -42,6 +40,7 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+from _common import Target, finish, note, parser
 
 from pico_stack.control.potential_field import potential_field
 from pico_stack.frames import LaserScan
@@ -199,16 +198,19 @@ def best(repeats: int, f: Callable[[], float]) -> float:
     return min(f() for _ in range(max(repeats, 1)))
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--seconds", type=float, default=300.0, help="longest simulated drive")
-    parser.add_argument("--cabinets", default="0,6,3,5", help="cabinet order (default 0, 6, 3, 5)")
-    args = parser.parse_args()
-    ticks, planner, reached = record(args.seconds, [int(c) for c in args.cabinets.split(",")])
-    figures: dict[str, object] = {}
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--repeats", type=int, default=5)
+    cli.add_argument("--seconds", type=float, default=300.0, help="longest simulated drive")
+    cli.add_argument("--cabinets", default="0,6,3,5", help="cabinet order (default 0, 6, 3, 5)")
+    args = cli.parse_args()
+    try:
+        cabinets = [int(c) for c in args.cabinets.split(",")]
+    except ValueError:
+        note(f"bench/planning.py: --cabinets {args.cabinets!r} is not comma-separated numbers")
+        return 2
+    ticks, planner, reached = record(args.seconds, cabinets)
+    note(f"bench/planning.py: drive recorded, {len(ticks)} iterations, cabinets {reached}")
     measured: dict[str, dict[str, float]] = {}
     for name, clock in (("cpu", time.process_time), ("wall", time.perf_counter)):
         planner_ms = best(args.repeats, partial(_planner_ms, planner, ticks, False, clock))
@@ -218,7 +220,7 @@ def main() -> None:
     _, plans = replay_planner(planner, ticks, False, time.process_time)
     cpu, wall = measured["cpu"], measured["wall"]
     planner_ms, all_ms, field_ms = cpu["planner"], cpu["all"], cpu["field"]
-    figures = {
+    figures: dict[str, object] = {
         "planner_ms_per_iteration": round(planner_ms, 4),
         "planner_ms_per_iteration_all_points": round(all_ms, 4),
         "plan_ms": round(float(np.mean(plans)), 4) if plans else None,
@@ -238,9 +240,8 @@ def main() -> None:
         "beams": BEAMS,
         "cabinets_reached": reached,
     }
-    if args.json:
-        print(json.dumps(figures))
-    else:
+
+    def human() -> None:
         print(
             f"hospital2020, {len(ticks)} iterations at {LOOP_HZ} Hz, {BEAMS}-beam scans, "
             f"cabinets reached {reached}"
@@ -259,18 +260,13 @@ def main() -> None:
             f"(CPU time of this process; wall clock: planner {wall['planner']:.3f}, all points "
             f"{wall['all']:.3f}, potential field {wall['field']:.3f} ms)"
         )
-    missed = [
-        f"{name} {value:.3f} ms > {target} ms"
-        for name, value, target in (
-            ("planner", planner_ms, TARGET_PLANNER_MS),
-            ("potential field", field_ms, TARGET_FIELD_MS),
-        )
-        if value > target
+
+    targets = [
+        Target("planner_ms_per_iteration", "<=", TARGET_PLANNER_MS),
+        Target("potential_field_ms_per_step", "<=", TARGET_FIELD_MS),
     ]
-    if args.check and missed:
-        print("bench/planning.py: target missed: " + "; ".join(missed), file=sys.stderr)
-        sys.exit(1)
+    return finish(args, figures, targets, human, script=__file__)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -17,13 +17,12 @@ the best block of each is reported too. ``--check`` exits 1 when the overhead is
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
 import statistics
 import sys
 import time
 from pathlib import Path
+
+from _common import Target, finish, note, parser
 
 from pico_replay.run.timing import TimedStack
 from pico_stack.frames import Tick
@@ -57,14 +56,16 @@ def block_ms(ticks: list[Tick], timed: bool) -> float:
     return (time.process_time() - t0) / len(ticks) * 1000.0
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--check", action="store_true", help="exit 1 if the target is missed")
-    parser.add_argument("--blocks", type=int, default=30, help="blocks of each kind")
-    parser.add_argument("--seconds", type=float, default=5.0, help="run time per room")
-    args = parser.parse_args()
+def main() -> int:
+    cli = parser(__doc__)
+    cli.add_argument("--blocks", type=int, default=30, help="blocks of each kind")
+    cli.add_argument("--seconds", type=float, default=5.0, help="run time per room")
+    args = cli.parse_args()
+    if args.blocks < 1 or not args.seconds > 0:
+        note("bench/timing.py: --blocks must be at least 1 and --seconds more than 0")
+        return 2
     ticks = recorded_ticks(args.seconds)
+    note(f"bench/timing.py: {len(ticks)} ticks recorded; {args.blocks} blocks of each kind")
     untimed: list[float] = []
     timed: list[float] = []
     for k in range(args.blocks):
@@ -74,7 +75,6 @@ def main() -> None:
     best_untimed, best_timed = min(untimed), min(timed)
     overhead = statistics.median(t / u for t, u in zip(timed, untimed, strict=True)) - 1.0
     best_overhead = best_timed / best_untimed - 1.0
-    ok = overhead <= TARGET_OVERHEAD and math.isfinite(overhead)
     result = {
         "untimed_ms_per_tick": round(best_untimed, 4),
         "timed_ms_per_tick": round(best_timed, 4),
@@ -84,9 +84,8 @@ def main() -> None:
         "ticks": len(ticks),
         "blocks": args.blocks,
     }
-    if args.json:
-        print(json.dumps(result))
-    else:
+
+    def human() -> None:
         print(
             f"escape stack over {len(ticks)} ticks: untimed {best_untimed:.4f} ms/tick, "
             f"timed {best_timed:.4f} ms/tick (best of {args.blocks} alternating blocks each)"
@@ -95,11 +94,10 @@ def main() -> None:
             f"overhead of timing every component: {overhead:+.2%} (median of pairs; best blocks "
             f"{best_overhead:+.2%}; target <= {TARGET_OVERHEAD:.0%})"
         )
-        print("target met" if ok else "the target is MISSED")
-    if args.check and not ok:
-        print("bench/timing.py: the timing overhead is over its target", file=sys.stderr)
-        sys.exit(1)
+
+    targets = [Target("overhead", "<=", TARGET_OVERHEAD)]
+    return finish(args, result, targets, human, script=__file__)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -95,3 +95,56 @@ def test_a_benchmark_script_reports_through_the_shared_module() -> None:
     assert proc.returncode == (1 if missed else 0), proc.stderr
     for name in missed:
         assert f"bench/sim.py: {name} = " in proc.stderr
+
+
+#: The shortest run of each benchmark, the figures that have targets, and figure keys scripts
+#: read from its ``--json`` (never renamed).
+SHORT_RUNS = [
+    (
+        ["bench/maps.py", "--repeats", "1"],
+        {"polygon_test_ms_per_1000_corners", "map_read_ms_1000_corner_start_area"},
+        {"target_ms", "target_read_ms", "corners"},
+    ),
+    (
+        ["bench/timing.py", "--blocks", "1", "--seconds", "0.5"],
+        {"overhead"},
+        {"untimed_ms_per_tick", "timed_ms_per_tick", "best_overhead", "ticks", "blocks"},
+    ),
+    (
+        ["bench/planning.py", "--repeats", "1", "--seconds", "3"],
+        {"planner_ms_per_iteration", "potential_field_ms_per_step"},
+        {"plan_ms", "plans", "planner_budget_ratio", "wall_planner_ms_per_iteration"},
+    ),
+    (
+        ["bench/localization.py", "--runs", "1", "--skip-timing", "--maps", "hospital2020"],
+        {"convergence_rate"},
+        {"convergence_by_map", "convergence_runs", "target_convergence_rate"},
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("argv", "targeted", "kept"), SHORT_RUNS, ids=[Path(run[0][0]).stem for run in SHORT_RUNS]
+)
+def test_each_benchmark_reports_through_the_shared_module(
+    argv: list[str], targeted: set[str], kept: set[str]
+) -> None:
+    proc = subprocess.run(
+        [sys.executable, *argv, "--json", "--check"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    obj = json.loads(proc.stdout)  # one JSON object and nothing else on stdout
+    assert set(obj["targets"]) == targeted
+    assert kept | targeted <= set(obj)
+    missed = obj["missed"]
+    assert missed == [name for name in obj["targets"] if not obj["targets"][name]["met"]]
+    assert proc.returncode == (1 if missed else 0), proc.stderr
+    script = argv[0]
+    for name in missed:
+        assert f"{script}: {name} = " in proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if " misses its target " in line]
+    assert len(lines) == len(missed)
