@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from pico_replay.errors import OutputError
 from pico_replay.run.records import EventKind, TickRecord
+from pico_replay.run.timing import StepTiming
 from pico_stack.frames import DebugGeometry, LaserScan, LinkCosts
 from pico_stack.geometry import Pose2, transform_points, wrap
 from pico_stack.maps.model import VectorMap, WaypointGraph
@@ -487,6 +488,8 @@ class _RunWriter:
             rr.LineStrips2D,
             strips(radii=0.05 + 0.03 * e, colors=_shade(c, -0.2), draw_order=25.0 + e),
         )
+        # Measured step times (/stack/timing), one series per component, made when first seen.
+        self.timing: dict[str, _Columns] = {}
         self.debug = {
             "segments": _Columns(
                 rec,
@@ -555,6 +558,8 @@ class _RunWriter:
         self._command(tick, t_ns, record)
         self._fsm(tick, t_ns, record)
         self._links(tick, t_ns, record.trace.links)
+        if record.timing is not None:
+            self._timing(tick, t_ns, record.timing)
         if self.include_debug and record.trace.debug is not None and pose is not None:
             self._debug(tick, t_ns, pose, record.trace.debug)
         return pose
@@ -591,6 +596,27 @@ class _RunWriter:
             level = "WARN" if event.kind in (EventKind.collision, EventKind.time_limit) else "INFO"
             text = event.kind.value + (f": {event.detail}" if event.detail else "")
             self.events.add(tick, event.t_ns - self.time_origin_ns, 1, text=[text], level=[level])
+
+    def _timing(self, tick: int, t_ns: int, timing: StepTiming) -> None:
+        """The step's wall time and each component's, in ms, and the simulated time the
+        compute-time model charged for it (when it charged any)."""
+        series = [("step", timing.total_ns), *timing.components]
+        if timing.cost_ns:
+            series.append(("charged", timing.cost_ns))
+        for name, ns in series:
+            column = self.timing.get(name)
+            if column is None:
+                column = self.timing[name] = _Columns(
+                    self.rec,
+                    f"{self.root}/timing/{rr.escape_entity_path_part(name)}",
+                    rr.Scalars,
+                    rr.SeriesLines(
+                        colors=_palette_colour(f"timing:{name}"),
+                        names=f"{self.name} {name} (ms)",
+                        widths=1.0,
+                    ),
+                )
+            column.add(tick, t_ns, 1, scalars=np.array([ns / 1e6]))
 
     def _fsm(self, tick: int, t_ns: int, record: TickRecord) -> None:
         fsm = record.trace.fsm
@@ -687,6 +713,7 @@ class _RunWriter:
             self.link_strips,
             self.plan_strip,
             *self.debug.values(),
+            *self.timing.values(),
             *self.lanes.values(),
         ]
         for buffer in buffers:
@@ -840,6 +867,10 @@ def _blueprint(
                 origin="/", contents=[f"{r}/cmd/{axis}" for r in roots], name=f"Command {axis}"
             )
             for axis in ("vx", "vy", "va")
+        ),
+        # Measured wall time per step and component (/stack/timing; empty for older logs).
+        rrb.TimeSeriesView(
+            origin="/", contents=[f"{r}/timing/**" for r in roots], name="Step time (ms)"
         ),
         name="Commands",
     )

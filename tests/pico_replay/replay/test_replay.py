@@ -216,6 +216,8 @@ def test_view_writes_a_single_run_recording(escape_log: Path, tmp_path: Path) ->
     entities = {c.entity_path for c in RrdReader(str(rrd)).stream().to_chunks()}
     assert "/run/laser" in entities
     assert "/map/walls" in entities
+    # The measured step times as a timeline: the whole step and each timed component.
+    assert {"/run/timing/step", "/run/timing/perception", "/run/timing/control"} <= entities
 
 
 def test_an_imported_robot_log_replays_through_a_named_stack(tmp_path: Path) -> None:
