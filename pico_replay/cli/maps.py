@@ -65,10 +65,10 @@ def list_bundled(
     """Name the bundled scenarios (usable wherever a scenario file is expected)."""
     import json
 
-    from rich.console import Console
     from rich.markup import escape
 
     from pico_replay.bundled import bundled_scenarios
+    from pico_replay.cli._common import out_console
 
     scenarios = bundled_scenarios()
     if json_:
@@ -79,7 +79,7 @@ def list_bundled(
         ]
         typer.echo(json.dumps(rows, indent=2))
         return
-    out = Console(highlight=False, soft_wrap=True)
+    out = out_console()
     width = max(len(s.name) for s in scenarios)
     for s in scenarios:
         out.print(f"{escape(s.name):<{width}}  {s.mission:<8}  {escape(s.description)}")

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from pico_replay.cli._common import fail, handle_errors
+from pico_replay.cli._common import fail, handle_errors, out_console
 
 if TYPE_CHECKING:
     from pico_replay.profile import Profile
@@ -47,7 +47,7 @@ def profile(
     if as_json:
         typer.echo(json.dumps(result.to_json(), sort_keys=True))
         return
-    _render(result, log, Console(highlight=False, soft_wrap=True))
+    _render(result, log, out_console())
 
 
 def _render(result: Profile, log: Path, console: Console) -> None:

@@ -393,6 +393,7 @@ def _rows() -> list[Case]:
             one_line=False,
         ),
         Case("info-broken-pipe", f"info {log}", 0, run="pipe"),
+        Case("map-list-broken-pipe", "map list", 0, run="pipe"),
         Case("info-json-broken-pipe", f"info {log} --json", 0, run="pipe"),
         # -- signals: SIGTERM is handled as SIGINT --------------------------------------------
         Case(
