@@ -450,7 +450,7 @@ def _rows() -> list[Case]:
         ),
         Case("replay-bad-from", f"replay {log} --from soon", 2, "--from 'soon'"),  # worked before
         Case("record-bad-set", f"record {scenario} -o {{out}}/x.mcap --set nonsense", 2, "KEY="),
-        Case("replay-unknown-option", f"replay {log} --bogus", 2, "No such option: --bogus"),
+        Case("replay-unknown-option", f"replay {log} --bogus", 2, "--bogus"),  # click words vary
         # -- the log reader's and the map readers' bad input (rows of their own, later) -------
         Case(
             "info-truncated",
