@@ -330,8 +330,3 @@ def _check_target(option: str, path: Path, force: bool) -> None:
         raise fail(f"{option} {path}: cannot write into {folder} (read-only)", 2)
     if path.exists() and not force:
         raise fail(f"{path}: exists already (use --force to overwrite)", 2)
-
-
-def check_output(path: Path, force: bool) -> None:
-    """Refuse to overwrite ``path`` unless ``force``, or to write it where it cannot be."""
-    _check_target("-o", path, force)
